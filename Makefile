@@ -38,7 +38,7 @@ lab: setup
 	$(VENV)/bin/jupyter lab --notebook-dir=. notebooks/00-welcome.ipynb
 
 test: setup system-deps helpers
-	MPLBACKEND=Agg MFMLAB_SHORT=1 $(PY) -m pytest -n $(JOBS) $(PYTEST_ARGS)
+	MPLBACKEND=Agg MFMLAB_SHORT=1 $(PY) -m pytest -n $(JOBS) --dist loadgroup $(PYTEST_ARGS)
 
 bench: setup helpers
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
