@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 __all__ = ["data_dir", "thesis_dir", "load", "load_constants", "constant", "list_tables", "table_names",
-           "TableNotFoundError", "DataDirNotFoundError"]
+           "printed_resolution", "TableNotFoundError", "DataDirNotFoundError"]
 
 N_TABLES = 28
 
@@ -92,8 +92,8 @@ def _normalise(name: int | str) -> str:
     return f"table{n:02d}"
 
 
-def _read_commented_csv(path: Path) -> pd.DataFrame:
-    """Read a CSV whose leading ``# key: value`` lines become ``df.attrs``."""
+def _read_commented_csv(path: Path, *, as_text: bool = False) -> pd.DataFrame:
+    """Read a CSV whose leading ``# key: value`` lines become ``df.attrs`` (all cells as str if ``as_text``)."""
     if not path.is_file():
         raise DataDirNotFoundError(f"table file missing: {path}")
     text = path.read_text(encoding="utf-8")
@@ -109,19 +109,22 @@ def _read_commented_csv(path: Path) -> pd.DataFrame:
             body.append(line)
     if not body:
         raise ValueError(f"{path}: no CSV header row after the '#' comment lines")
-    df = pd.read_csv(io.StringIO("\n".join(body)))
+    df = pd.read_csv(io.StringIO("\n".join(body)), dtype=str if as_text else None, keep_default_na=not as_text)
     df.attrs.update(attrs)
     df.attrs["path"] = str(path)
     return df
 
 
-def load(name: int | str) -> pd.DataFrame:
+def load(name: int | str, *, as_text: bool = False) -> pd.DataFrame:
     """One thesis table as a DataFrame, values exactly as printed.
 
     Parameters
     ----------
     name : int or str
         ``7``, ``"7"``, ``"table07"``, ``"table7"`` or ``"Table 7"``.
+    as_text : bool
+        If True, every cell is the printed string (``"0.100"``), so the number of printed decimals
+        (the rounding of the published value) can be read; see :func:`printed_resolution`.
 
     Returns
     -------
@@ -138,9 +141,23 @@ def load(name: int | str) -> pd.DataFrame:
         If the data folder or the file is missing; the message names the path.
     """
     key = _normalise(name)
-    df = _read_commented_csv(thesis_dir() / f"{key}.csv")
+    df = _read_commented_csv(thesis_dir() / f"{key}.csv", as_text=as_text)
     df.attrs["name"] = key
     return df
+
+
+def printed_resolution(text: str) -> float:
+    """Half a unit in the last printed digit: the rounding half-width of a printed number.
+
+    ``"0.100"`` → 0.0005, ``"51"`` → 0.5, ``"6.19e-05"`` → 5e-08.
+    """
+    t = str(text).strip()
+    m = re.fullmatch(r"[-+]?(\d*)(?:\.(\d*))?(?:[eE]([-+]?\d+))?", t)
+    if not m or not (m.group(1) or m.group(2)):
+        raise ValueError(f"printed_resolution: {text!r} is not a printed number")
+    decimals = len(m.group(2) or "")
+    exponent = int(m.group(3) or 0)
+    return 0.5 * 10.0 ** (exponent - decimals)
 
 
 def load_constants() -> pd.DataFrame:
