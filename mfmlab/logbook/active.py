@@ -1,0 +1,36 @@
+"""The process's *current* logbook: the one other parts of mfmlab (the rig client) log into.
+
+A :class:`~mfmlab.logbook.Logbook` becomes current while it is open as a context manager
+(``with Logbook.open(...) as lb:``) or after ``lb.activate()``; the most recently activated one
+wins, and closing it restores the previous one.
+"""
+from __future__ import annotations
+
+import threading
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mfmlab.logbook.store import Logbook
+
+__all__ = ["current", "push", "remove"]
+
+_lock = threading.Lock()
+_stack: list["Logbook"] = []
+
+
+def current() -> "Logbook | None":
+    """The current logbook, or ``None`` when none is open/activated."""
+    with _lock:
+        return _stack[-1] if _stack else None
+
+
+def push(lb: "Logbook") -> None:
+    """Make ``lb`` the current logbook."""
+    with _lock:
+        _stack.append(lb)
+
+
+def remove(lb: "Logbook") -> None:
+    """Forget ``lb`` (every activation of it); the previous logbook becomes current again."""
+    with _lock:
+        _stack[:] = [x for x in _stack if x is not lb]

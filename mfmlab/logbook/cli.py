@@ -1,0 +1,250 @@
+"""``mfmlab log …``: the lab logbook from the command line.
+
+Which logbook: ``--db DIR_OR_URL`` on any sub-command; without it ``$MFMLAB_LOGBOOK``; without
+that ``./logbook``. ``DIR`` is a directory (``DIR/logbook.sqlite`` + ``DIR/raw/``); a URL is
+``sqlite:///FILE`` or ``postgresql://USER@HOST/DB?raw_dir=/shared/raw`` (a shared server; the
+raw-store directory is recorded at ``init``).
+
+Exit codes: 0 success, 1 a logbook error (message on stderr), and for ``verify`` 1 when any raw
+file is missing, modified or writable, or the database fails its integrity check.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+
+import pandas as pd
+
+from mfmlab.logbook.errors import DuplicateRunError, LogbookError
+from mfmlab.logbook.schema import HEADINGS, KINDS, LOADING_CONDITIONS
+from mfmlab.logbook.store import Logbook
+
+__all__ = ["register", "main"]
+
+LIST_COLUMNS = ["session_id", "kind", "lc", "heading", "wave_height_m", "wave_period_s", "return_period_yr",
+                "repeat", "status", "sample_rate_hz", "original_name"]
+
+
+def _common() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--db", metavar="DIR_OR_URL", default=None,
+                   help="logbook directory or URL (default: $MFMLAB_LOGBOOK, else ./logbook)")
+    p.add_argument("--busy-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds to wait for another writer before giving up (default 5)")
+    return p
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``mfmlab log`` and its sub-commands."""
+    c = _common()
+    log = subparsers.add_parser("log", help="the lab logbook: sessions, runs, raw files",
+                                description=__doc__.splitlines()[0], epilog=__doc__.split("\n\n", 1)[1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    log.set_defaults(func=lambda a: (log.print_help(), 2)[1])
+    sub = log.add_subparsers(dest="log_command", metavar="ACTION")
+
+    p = sub.add_parser("init", help="create an empty logbook")
+    p.add_argument("target", metavar="DIR_OR_URL")
+    p.add_argument("--raw-dir", help="raw-store directory (needed for postgresql:// unless ?raw_dir= is in the URL)")
+    p.set_defaults(func=_init)
+
+    p = sub.add_parser("session", help="create or list test sessions")
+    ss = p.add_subparsers(dest="session_command", metavar="new|list", required=True)
+    n = ss.add_parser("new", parents=[c], help="start a session; prints its id")
+    n.add_argument("--operator", required=True)
+    n.add_argument("--tank", required=True)
+    n.add_argument("--date", help="YYYY-MM-DD (default: today, UTC)")
+    n.add_argument("--notes", default="")
+    n.set_defaults(func=_session_new)
+    ls = ss.add_parser("list", parents=[c], help="list sessions")
+    ls.add_argument("--csv", action="store_true", help="write CSV to stdout")
+    ls.set_defaults(func=_session_list)
+
+    p = sub.add_parser("import", parents=[c], help="import raw files (QTM .tsv or CSV with a t column) as runs")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--kind", required=True, choices=KINDS)
+    p.add_argument("--lc", help=f"loading condition ({', '.join(LOADING_CONDITIONS)})")
+    p.add_argument("--heading", help=f"heading ({', '.join(HEADINGS)})")
+    p.add_argument("--session", type=int, help="session id (default: the latest)")
+    p.add_argument("--height", type=float, help="wave height H or Hs, m")
+    p.add_argument("--period", type=float, help="wave period T or Tp, s")
+    p.add_argument("--return-period", type=float, help="return period of the sea state, years")
+    p.add_argument("--repeat", type=int, default=1, help="repeat number of the run (default 1)")
+    p.add_argument("--rate", type=float, help="sampling rate, Hz (checked against each file's)")
+    p.add_argument("--draft", type=float, help="model draft, m")
+    p.add_argument("--gm", type=float, help="metacentric height GM, m")
+    p.add_argument("--ballast", type=float, help="ballast mass, kg")
+    p.add_argument("--notes", default="")
+    p.add_argument("--skip-duplicates", action="store_true",
+                   help="a file already in the logbook is reported and skipped instead of being an error")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_import)
+
+    p = sub.add_parser("list", parents=[c], help="list runs")
+    p.add_argument("--kind", choices=KINDS)
+    p.add_argument("--lc")
+    p.add_argument("--heading")
+    p.add_argument("--status", choices=("ok", "rejected"))
+    p.add_argument("--csv", action="store_true", help="write every column as CSV to stdout")
+    p.set_defaults(func=_list)
+
+    p = sub.add_parser("show", parents=[c], help="show one run")
+    p.add_argument("run", type=int)
+    p.set_defaults(func=_show)
+
+    p = sub.add_parser("verify", parents=[c], help="re-hash every raw file; exit 1 on any problem")
+    p.add_argument("--all", action="store_true", help="list every file, not only problems and orphans")
+    p.set_defaults(func=_verify)
+
+    p = sub.add_parser("reject", parents=[c], help="mark a run rejected (its raw file is kept)")
+    p.add_argument("run", type=int)
+    p.add_argument("--reason", required=True)
+    p.set_defaults(func=_reject)
+
+    p = sub.add_parser("export", parents=[c], help="write CSV tables, raw copies and a sha256 manifest to DIR")
+    p.add_argument("out", metavar="DIR")
+    p.set_defaults(func=_export)
+
+
+def _guard(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return fn(args)
+        except (LogbookError, ValueError, OSError) as exc:
+            print(f"mfmlab log: error: {exc}", file=sys.stderr)
+            return 1
+    run.__doc__ = fn.__doc__
+    return run
+
+
+def _open(args: argparse.Namespace) -> Logbook:
+    return Logbook.open(args.db, busy_timeout=args.busy_timeout)
+
+
+@_guard
+def _init(args: argparse.Namespace) -> int:
+    lb = Logbook.init(args.target, raw_dir=args.raw_dir)
+    print(f"initialised logbook {lb.location} (schema v{lb.schema_version}, raw files in {lb.raw.root})")
+    lb.close()
+    return 0
+
+
+@_guard
+def _session_new(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        sid = lb.new_session(operator=args.operator, tank=args.tank, date=args.date, notes=args.notes)
+    print(sid)
+    return 0
+
+
+@_guard
+def _session_list(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        df = lb.sessions()
+    _print_frame(df, args.csv, "no sessions yet (mfmlab log session new --operator … --tank …)")
+    return 0
+
+
+@_guard
+def _import(args: argparse.Namespace) -> int:
+    from tqdm.auto import tqdm
+
+    meta = dict(kind=args.kind, lc=args.lc, heading=args.heading, session=args.session, wave_height=args.height,
+                wave_period=args.period, return_period=args.return_period, repeat=args.repeat, rate=args.rate,
+                draft=args.draft, gm=args.gm, ballast=args.ballast, notes=args.notes)
+    done, skipped = [], []
+    with _open(args) as lb:
+        bar = tqdm(args.files, desc="import", unit="file", disable=args.no_progress or len(args.files) < 2,
+                   file=sys.stderr)
+        for f in bar:
+            try:
+                done.append((f, lb.import_run(f, **meta)))
+            except DuplicateRunError as exc:
+                if not args.skip_duplicates:
+                    bar.close()
+                    print(f"mfmlab log: error: {exc}\nimported {len(done)} of {len(args.files)} files before it.",
+                          file=sys.stderr)
+                    return 1
+                skipped.append((f, exc.run_id))
+            except (LogbookError, ValueError, OSError) as exc:
+                bar.close()
+                print(f"mfmlab log: error: {exc}\nimported {len(done)} of {len(args.files)} files before it; "
+                      "fix the file or its metadata and import the rest.", file=sys.stderr)
+                return 1
+    for f, rid in done:
+        print(f"run {rid}\t{f}")
+    for f, rid in skipped:
+        print(f"skipped\t{f}\t(already run {rid})")
+    return 0
+
+
+@_guard
+def _list(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        df = lb.runs(kind=args.kind, lc=args.lc, heading=args.heading, status=args.status)
+    _print_frame(df if args.csv else df[LIST_COLUMNS], args.csv, "no runs match")
+    return 0
+
+
+@_guard
+def _show(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        rec = lb.run(args.run)
+        path = lb.raw_path(args.run)
+    print(f"run {args.run}")
+    print(rec.to_string())
+    print(f"raw_file          {path}")
+    return 0
+
+
+@_guard
+def _verify(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        df = lb.verify()
+    counts = df["state"].value_counts().to_dict()
+    shown = df if args.all else df[df["state"] != "ok"]
+    if not shown.empty:
+        print(shown.to_string(index=False))
+    n_bad = int(df["problem"].sum())
+    summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) or "empty logbook"
+    print(f"verify: {summary}; {'OK' if n_bad == 0 else f'{n_bad} PROBLEM(S)'}")
+    return 0 if n_bad == 0 else 1
+
+
+@_guard
+def _reject(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        lb.reject(args.run, reason=args.reason)
+    print(f"run {args.run} rejected: {args.reason}")
+    return 0
+
+
+@_guard
+def _export(args: argparse.Namespace) -> int:
+    with _open(args) as lb:
+        out = lb.export(args.out)
+        n = len(lb.runs())
+    print(f"exported {n} runs to {out} (check with: cd {out} && sha256sum -c MANIFEST.sha256)")
+    return 0
+
+
+def _print_frame(df: pd.DataFrame, as_csv: bool, empty: str) -> None:
+    if as_csv:
+        df.to_csv(sys.stdout)
+    elif df.empty:
+        print(empty)
+    else:
+        with pd.option_context("display.width", 200, "display.max_columns", 30):
+            print(df.to_string())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mfmlab.logbook.cli …`` (same as ``mfmlab log …``)."""
+    from mfmlab.cli import main as mfmlab_main
+
+    return mfmlab_main(["log", *(argv if argv is not None else sys.argv[1:])])
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,352 @@
+"""The :class:`Logbook`: sessions, model configurations and tank/rig runs, with raw files kept
+content-addressed and read-only beside the database.
+
+One code path serves both back ends (SQLAlchemy Core; see :mod:`mfmlab.logbook.backend` for the
+locators). Raw data is never deleted: a bad run is *rejected* with a reason and stays listed.
+Integrity checks, export and the derived-result cache are in :mod:`mfmlab.logbook.maintenance`.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import getpass
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from sqlalchemy import func, select, text
+from sqlalchemy.dialects.postgresql import insert as pg_insert
+from sqlalchemy.dialects.sqlite import insert as sqlite_insert
+from sqlalchemy.exc import IntegrityError
+
+from mfmlab.logbook import active as _current
+from mfmlab.logbook.backend import Backend, locate, require_exists
+from mfmlab.logbook.errors import DuplicateRunError, LogbookError, LogbookValidationError, UnknownRunError
+from mfmlab.logbook.maintenance import MaintenanceMixin
+from mfmlab.logbook.migrations import create_schema, migrate, now_utc, read_version
+from mfmlab.logbook.raw import RawStore
+from mfmlab.logbook.schema import metadata_v2
+from mfmlab.logbook.validate import _csv_info, check_rate, inspect_raw, validate_meta
+
+__all__ = ["Logbook"]
+
+T = metadata_v2().tables
+RUN_COLUMNS = [
+    "session_id", "date", "kind", "lc", "heading", "wave_height_m", "wave_period_s", "return_period_yr",
+    "repeat", "status", "reject_reason", "sample_rate_hz", "n_frames", "duration_s", "original_name",
+    "raw_sha256", "imported_at", "configuration_id", "draft_m", "gm_m", "ballast_kg", "notes",
+    "rig_program", "rig_url", "rig_firmware",
+]
+INT_COLUMNS = ["run_id", "session_id", "repeat", "n_frames", "configuration_id", "rig_program"]
+FLOAT_COLUMNS = ["wave_height_m", "wave_period_s", "return_period_yr", "sample_rate_hz", "duration_s",
+                 "draft_m", "gm_m", "ballast_kg"]
+
+
+class Logbook(MaintenanceMixin):
+    """A lab logbook (open it with :meth:`open`, create it with :meth:`init`).
+
+    Use it as a context manager, which also makes it the process's current logbook
+    (:func:`mfmlab.logbook.current`)::
+
+        with Logbook.open("logbook") as lb:
+            s = lb.new_session(operator="Ada", tank="HVL wave tank")
+            rid = lb.import_run("decay05.tsv", kind="decay", lc="LC0")
+            lb.runs(kind="decay")
+    """
+
+    def __init__(self, backend: Backend, raw: RawStore) -> None:
+        self._db = backend
+        self.raw = raw
+        self.location = backend.loc.label
+
+    # -- opening -----------------------------------------------------------------------------
+    @classmethod
+    def init(cls, target: str | os.PathLike | None = None, *, raw_dir: str | os.PathLike | None = None,
+             busy_timeout: float = 5.0) -> "Logbook":  # s
+        """Create an empty logbook (a directory, a sqlite:/// file or a postgresql:// URL) and open it.
+
+        For PostgreSQL give the shared raw-store directory (``raw_dir=`` or ``?raw_dir=`` in the
+        URL); it is recorded in the database. Raises :class:`LogbookError` if one exists already.
+        """
+        loc = locate(target, raw_dir)
+        if loc.sqlite_file is not None:
+            loc.sqlite_file.parent.mkdir(parents=True, exist_ok=True)
+        elif loc.raw_dir is None:
+            raise LogbookValidationError("raw_dir: a PostgreSQL logbook needs a raw-store directory "
+                                         "(postgresql://…?raw_dir=/shared/path, or raw_dir=…)")
+        backend = Backend(loc, busy_timeout)
+        raw = RawStore(loc.raw_dir)
+        with backend.write("init") as conn:
+            if read_version(conn) is not None:
+                backend.dispose()
+                raise LogbookError(f"{loc.label} is already a logbook; open it with Logbook.open / --db")
+            extra = {} if loc.sqlite_file is not None else {"raw_dir": str(Path(loc.raw_dir).resolve())}
+            create_schema(conn, extra_meta=extra)
+        raw.create()
+        return cls(backend, raw)
+
+    @classmethod
+    def open(cls, target: str | os.PathLike | None = None, *, raw_dir: str | os.PathLike | None = None,
+             busy_timeout: float = 5.0, upgrade: bool = True) -> "Logbook":  # s
+        """Open an existing logbook (``None``: ``$MFMLAB_LOGBOOK`` or ``./logbook``).
+
+        A logbook made by an older schema version is migrated (``upgrade=False`` refuses instead).
+        """
+        loc = locate(target, raw_dir)
+        require_exists(loc)
+        backend = Backend(loc, busy_timeout)
+        with backend.read() as conn:
+            version = read_version(conn)
+            stored_raw = conn.execute(text("SELECT value FROM meta WHERE key = 'raw_dir'")).scalar() if version else None
+        if version is None:
+            backend.dispose()
+            raise LogbookError(f"{loc.label} has no logbook tables: create it with `mfmlab log init`")
+        from mfmlab.logbook.schema import SCHEMA_VERSION
+
+        if version != SCHEMA_VERSION and not upgrade:
+            backend.dispose()
+            raise LogbookError(f"{loc.label} is at schema v{version}; open it with upgrade=True to migrate")
+        migrate(backend)
+        root = loc.raw_dir or (Path(stored_raw) if stored_raw else None)
+        if root is None:
+            raise LogbookValidationError(f"raw_dir: {loc.label} records no raw-store directory; pass raw_dir=")
+        return cls(backend, RawStore(root))
+
+    def close(self) -> None:
+        """Release the database connections (and stop being the current logbook)."""
+        _current.remove(self)
+        self._db.dispose()
+
+    def activate(self) -> "Logbook":
+        """Make this the process's current logbook (see :func:`mfmlab.logbook.current`)."""
+        _current.push(self)
+        return self
+
+    def __enter__(self) -> "Logbook":
+        return self.activate()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"Logbook({self.location!r})"
+
+    @property
+    def schema_version(self) -> int:
+        with self._db.read() as conn:
+            return int(read_version(conn) or 0)
+
+    # -- sessions and configurations -----------------------------------------------------------
+    def new_session(self, *, operator: str, tank: str, date: str | _dt.date | None = None, notes: str = "") -> int:
+        """Start a test session; return its id. ``date`` is ``YYYY-MM-DD`` (default: today, UTC)."""
+        day = _check_date(date)
+        for name, value in (("operator", operator), ("tank", tank)):
+            if not isinstance(value, str) or not value.strip():
+                raise LogbookValidationError(f"{name}: give a non-empty name (got {value!r})")
+        with self._db.write("new session") as conn:
+            row = {"date": day, "operator": operator.strip(), "tank": tank.strip(), "notes": notes, "created_at": now_utc()}
+            return int(conn.execute(T["sessions"].insert().returning(T["sessions"].c.id), row).scalar_one())
+
+    def sessions(self) -> pd.DataFrame:
+        """All sessions, indexed by ``session_id``, with their number of runs."""
+        s, r = T["sessions"], T["runs"]
+        q = (select(s.c.id.label("session_id"), s.c.date, s.c.operator, s.c.tank, s.c.notes,
+                    func.count(r.c.id).label("n_runs"))
+             .select_from(s.outerjoin(r, r.c.session_id == s.c.id)).group_by(s.c.id).order_by(s.c.id))
+        with self._db.read() as conn:
+            df = pd.DataFrame(conn.execute(q).mappings().all(), columns=list(q.selected_columns.keys()))
+        return df.set_index("session_id")
+
+    def configuration(self, *, lc: str, draft: float | None = None, gm: float | None = None,  # m, m
+                      ballast: float | None = None, conn: Any = None) -> int:  # kg
+        """Id of the model configuration (loading condition, draft m, GM m, ballast kg), created if new."""
+        meta = validate_meta(kind="decay", lc=lc, heading=None)
+        vals = {"lc": meta.lc, "draft_m": _opt_float("draft", draft), "gm_m": _opt_float("gm", gm),
+                "ballast_kg": _opt_float("ballast", ballast, allow_zero=True)}
+        if conn is None:
+            with self._db.write("new configuration") as c:
+                return self.configuration(lc=lc, draft=draft, gm=gm, ballast=ballast, conn=c)
+        c = T["configurations"]
+        q = select(c.c.id).where(*[(c.c[k] == v) if v is not None else c.c[k].is_(None) for k, v in vals.items()])
+        found = conn.execute(q.order_by(c.c.id)).scalar()
+        if found is not None:
+            return int(found)
+        return int(conn.execute(c.insert().returning(c.c.id), vals).scalar_one())
+
+    def configurations(self) -> pd.DataFrame:
+        """All model configurations, indexed by ``configuration_id``."""
+        c = T["configurations"]
+        with self._db.read() as conn:
+            df = pd.DataFrame(conn.execute(select(c).order_by(c.c.id)).mappings().all(), columns=list(c.c.keys()))
+        return df.rename(columns={"id": "configuration_id"}).set_index("configuration_id")
+
+    # -- importing ------------------------------------------------------------------------------
+    def import_run(self, path: str | os.PathLike, *, kind: str, lc: str | None = None, heading: str | None = None,
+                   session: int | None = None,
+                   wave_height: float | None = None,  # m, H or Hs
+                   wave_period: float | None = None,  # s, T or Tp
+                   return_period: float | None = None,  # yr
+                   repeat: int = 1, rate: float | None = None,  # Hz
+                   draft: float | None = None, gm: float | None = None,  # m, m
+                   ballast: float | None = None,  # kg
+                   notes: str = "", on_duplicate: str = "error") -> int:
+        """Import one raw file as a run; return the run id.
+
+        The file is validated (metadata, readable format, sampling rate equal to ``rate`` if
+        given), stored read-only under its SHA-256, then the run row is inserted in one
+        transaction. A file already in the logbook (same content) raises
+        :class:`DuplicateRunError` carrying the existing ``run_id``; ``on_duplicate="skip"``
+        returns that id instead.
+        """
+        if on_duplicate not in ("error", "skip"):
+            raise ValueError(f"on_duplicate: {on_duplicate!r} must be 'error' or 'skip'")
+        meta = validate_meta(kind=kind, lc=lc, heading=heading, wave_height=wave_height, wave_period=wave_period,
+                             return_period=return_period, repeat=repeat, rate=rate)
+        info = inspect_raw(path)
+        sample_rate = check_rate(meta.rate, info, f"file {path}")
+        sha, size = self.raw.put(path)
+        row = {"kind": meta.kind, "heading": meta.heading, "wave_height_m": meta.wave_height,
+               "wave_period_s": meta.wave_period, "return_period_yr": meta.return_period, "repeat": meta.repeat,
+               "sample_rate_hz": sample_rate, "n_frames": info.n_frames, "duration_s": info.duration,
+               "original_name": Path(path).name, "notes": notes}
+        cfg = {"lc": meta.lc, "draft": draft, "gm": gm, "ballast": ballast} if meta.lc else None
+        return self._insert_run(row, sha, size, session, cfg, on_duplicate, str(path))
+
+    def import_many(self, paths: Iterable[str | os.PathLike], *, progress: bool = True, **meta: Any) -> list[int]:
+        """Import several files with the same metadata (a tqdm bar when ``progress``); return run ids."""
+        from tqdm.auto import tqdm
+
+        paths = list(paths)
+        return [self.import_run(p, **meta) for p in tqdm(paths, desc="import", unit="file", disable=not progress)]
+
+    def record_rig_run(self, data: pd.DataFrame, *, program: int | None, url: str, firmware: str = "",
+                       notes: str = "", session: int | None = None) -> int:
+        """Log a gyro-rig recording (a DataFrame indexed by time ``t`` in s) as a run of kind ``rig``.
+
+        The DataFrame is stored as a CSV raw file. Without ``session`` the latest session is used;
+        if there is none, one is opened for today (operator: the login name, tank: "gyro rig").
+        """
+        if not isinstance(data, pd.DataFrame) or data.empty:
+            raise LogbookValidationError("data: give a non-empty DataFrame indexed by time t (s)")
+        frame = data if data.index.name == "t" else data.set_index("t") if "t" in data.columns else None
+        if frame is None:
+            raise LogbookValidationError("data: the rig DataFrame needs its time (s) as index or column named 't'")
+        if program is not None and (isinstance(program, bool) or not isinstance(program, int) or program < 0):
+            raise LogbookValidationError(f"program: {program!r} must be a non-negative integer or None")
+        info = _csv_info(Path("<rig data>"), frame.index.to_numpy(float))
+        blob = frame.to_csv(float_format="%.10g").encode()
+        sha, size = self.raw.put_bytes(blob, "rig")
+        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        row = {"kind": "rig", "heading": None, "wave_height_m": None, "wave_period_s": None, "return_period_yr": None,
+               "repeat": 1, "sample_rate_hz": info.rate, "n_frames": info.n_frames, "duration_s": info.duration,
+               "original_name": f"rig-program{program if program is not None else 'none'}-{stamp}.csv",
+               "notes": notes, "rig_program": program, "rig_url": url, "rig_firmware": firmware}
+        if session is None and self.sessions().empty:
+            session = self.new_session(operator=getpass.getuser(), tank="gyro rig", notes="opened by record_rig_run")
+        return self._insert_run(row, sha, size, session, None, "error", "rig data")
+
+    def _insert_run(self, row: dict, sha: str, size: int, session: int | None, cfg: dict | None,
+                    on_duplicate: str, source: str) -> int:
+        r = T["runs"]
+        ins = pg_insert if self._db.dialect == "postgresql" else sqlite_insert
+        try:
+            with self._db.write(f"import {row['original_name']}") as conn:
+                existing = conn.execute(select(r.c.id).where(r.c.raw_sha256 == sha)).scalar()
+                if existing is not None:
+                    return self._duplicate(existing, source, on_duplicate)
+                sid = self._session_id(conn, session)
+                conn.execute(ins(T["raw_files"]).values(sha256=sha, size_bytes=size, stored_at=now_utc())
+                             .on_conflict_do_nothing(index_elements=["sha256"]))
+                cid = self.configuration(**cfg, conn=conn) if cfg else None
+                full = {**row, "session_id": sid, "configuration_id": cid, "raw_sha256": sha,
+                        "status": "ok", "imported_at": now_utc()}
+                return int(conn.execute(r.insert().returning(r.c.id), full).scalar_one())
+        except IntegrityError:  # another writer inserted the same file between our check and insert
+            with self._db.read() as conn:
+                existing = conn.execute(select(r.c.id).where(r.c.raw_sha256 == sha)).scalar()
+            if existing is None:
+                raise
+            return self._duplicate(existing, source, on_duplicate)
+
+    @staticmethod
+    def _duplicate(existing: int, source: str, on_duplicate: str) -> int:
+        if on_duplicate == "skip":
+            return int(existing)
+        raise DuplicateRunError(f"{source} is already in the logbook as run {existing} (same SHA-256 content); "
+                                "nothing imported. Use on_duplicate='skip' / --skip-duplicates to ignore it.", int(existing))
+
+    def _session_id(self, conn: Any, session: int | None) -> int:
+        s = T["sessions"]
+        if session is None:
+            sid = conn.execute(select(func.max(s.c.id))).scalar()
+            if sid is None:
+                raise LogbookValidationError("session: the logbook has no session yet; create one first "
+                                             "(lb.new_session(...) or `mfmlab log session new`)")
+            return int(sid)
+        if conn.execute(select(s.c.id).where(s.c.id == int(session))).scalar() is None:
+            raise LogbookValidationError(f"session: no session {session}; list them with `mfmlab log session list`")
+        return int(session)
+
+    # -- querying and rejecting -----------------------------------------------------------------
+    def runs(self, *, kind: str | None = None, lc: str | None = None, heading: str | None = None,
+             status: str | None = None) -> pd.DataFrame:
+        """Runs as a DataFrame indexed by ``run_id`` (filters combine with AND)."""
+        r, c, s = T["runs"], T["configurations"], T["sessions"]
+        cols = {"run_id": r.c.id, "date": s.c.date, "lc": c.c.lc, "draft_m": c.c.draft_m, "gm_m": c.c.gm_m,
+                "ballast_kg": c.c.ballast_kg}
+        sel = [cols[k].label(k) if k in cols else r.c[k] for k in ["run_id", *RUN_COLUMNS]]
+        q = select(*sel).select_from(r.join(s, s.c.id == r.c.session_id).outerjoin(c, c.c.id == r.c.configuration_id))
+        for name, value, col in (("kind", kind, r.c.kind), ("lc", lc, c.c.lc), ("heading", heading, r.c.heading),
+                                 ("status", status, r.c.status)):
+            if value is not None:
+                q = q.where(col == (value.upper() if name in ("lc", "heading") else value))
+        with self._db.read() as conn:
+            df = pd.DataFrame(conn.execute(q.order_by(r.c.id)).mappings().all(), columns=["run_id", *RUN_COLUMNS])
+        for col in INT_COLUMNS:
+            df[col] = df[col].astype("Int64")
+        for col in FLOAT_COLUMNS:
+            df[col] = df[col].astype(float)
+        return df.set_index("run_id")
+
+    def run(self, run_id: int) -> pd.Series:
+        """One run's record (raises :class:`UnknownRunError` for an unknown id)."""
+        df = self.runs()
+        if int(run_id) not in df.index:
+            raise UnknownRunError(f"run: no run {run_id} in {self.location}; see `mfmlab log list`")
+        return df.loc[int(run_id)]
+
+    def raw_path(self, run_id: int) -> Path:
+        """The stored (read-only) raw file of a run."""
+        return self.raw.path(self.run(run_id)["raw_sha256"])
+
+    def reject(self, run_id: int, *, reason: str) -> None:
+        """Mark a run rejected, with a reason; its raw file and row stay (nothing is deleted)."""
+        if not isinstance(reason, str) or not reason.strip():
+            raise LogbookValidationError("reason: say why the run is rejected (a non-empty text)")
+        r = T["runs"]
+        with self._db.write(f"reject run {run_id}") as conn:
+            n = conn.execute(r.update().where(r.c.id == int(run_id))
+                             .values(status="rejected", reject_reason=reason.strip())).rowcount
+            if n != 1:
+                raise UnknownRunError(f"run: no run {run_id} in {self.location}; see `mfmlab log list`")
+
+
+def _check_date(date: str | _dt.date | None) -> str:
+    if date is None:
+        return _dt.datetime.now(_dt.timezone.utc).date().isoformat()
+    if isinstance(date, _dt.date):
+        return date.isoformat()
+    try:
+        return _dt.date.fromisoformat(str(date)).isoformat()
+    except ValueError:
+        raise LogbookValidationError(f"date: {date!r} is not a date; write it as YYYY-MM-DD") from None
+
+
+def _opt_float(name: str, value: float | None, allow_zero: bool = False) -> float | None:
+    if value is None:
+        return None
+    v = float(value)
+    if not (v >= 0 if allow_zero else v > 0) or v != v:
+        raise LogbookValidationError(f"{name}: {value!r} must be {'non-negative' if allow_zero else 'positive'}")
+    return v
