@@ -1,0 +1,128 @@
+"""An independent derivation of a body tree's equations of motion with Kane's method (sympy.physics.mechanics).
+
+Used by the tests to cross-check the MFM derivation of :mod:`mfmlab.multibody` (eq 80): it shares no
+kinematics code with it. Frames are built with ``ReferenceFrame.orient_body_fixed`` /
+``orient_axis``, velocities with ``Point.v2pt_theory``, and the equations by ``KanesMethod``.
+
+The generalized speeds are chosen equal to the MFM essential generalized velocities (eq 50):
+ẋ_C of the root in inertial components, ω of the root in root axes, then the joint rates, so Kane's
+mass matrix and forcing must equal M* (eq 93) and −(N*u − F*) (eqs 94–95) entry by entry. The root
+attitude is parametrised by ZYX Tait–Bryan angles (roll, pitch, yaw) with R = Rz(yaw)Ry(pitch)Rx(roll)
+(docs/conventions.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+import sympy.physics.mechanics as me
+
+from mfmlab.multibody.tree import BodyTree, Revolute
+
+__all__ = ["KaneModel", "kane_model"]
+
+
+@dataclass
+class KaneModel:
+    """Kane's equations M_K(q) u̇ = f_K(q, u, loads) of a body tree, lambdified.
+
+    Attributes
+    ----------
+    mass_matrix : callable (angles, joint_angles) -> (n, n)
+        ``angles`` = (roll, pitch, yaw) of the root, rad; ``joint_angles`` in essential order, rad.
+    forcing : callable (angles, joint_angles, u, force, moment, tau) -> (n,)
+        Right side f_K; force N (inertial), moment N·m (root axes), tau N·m per joint.
+    kane : sympy.physics.mechanics.KanesMethod
+    """
+
+    mass_matrix: Callable
+    forcing: Callable
+    kane: me.KanesMethod
+
+
+def kane_model(tree: BodyTree) -> KaneModel:
+    """Derive Kane's equations for ``tree`` with its numeric masses, inertias and offsets."""
+    tree.validate()
+    joints = tree.joints()
+    nj = len(joints)
+    t = me.dynamicsymbols._t
+    x = me.dynamicsymbols("x1:4")
+    ang = me.dynamicsymbols("roll pitch yaw")
+    th = me.dynamicsymbols(f"th1:{nj + 1}") if nj else []
+    th = list(th) if nj > 1 else ([th] if nj == 1 else [])
+    u = list(me.dynamicsymbols(f"u1:{7 + nj}"))
+    F = sp.symbols("F1:4")
+    Mw = sp.symbols("Mw1:4")
+    tau = sp.symbols(f"tau1:{nj + 1}") if nj else ()
+    tau = list(tau) if nj > 1 else ([tau] if nj == 1 else [])
+    jidx = {n: i for i, n in enumerate(joints)}
+
+    N = me.ReferenceFrame("N")
+    O = me.Point("O")
+    O.set_vel(N, 0)
+    frames, points, loads, rigid = {}, {}, [], []
+    root = tree.root
+    A = me.ReferenceFrame("A_" + root)
+    A.orient_body_fixed(N, (ang[2], ang[1], ang[0]), "ZYX")  # R = Rz(yaw) Ry(pitch) Rx(roll)
+    P = O.locatenew("P_" + root, x[0] * N.x + x[1] * N.y + x[2] * N.z)
+    P.set_vel(N, u[0] * N.x + u[1] * N.y + u[2] * N.z)
+    frames[root], points[root] = A, P
+    w_root = A.ang_vel_in(N)
+    kd = [x[i].diff(t) - u[i] for i in range(3)]
+    kd += [w_root.dot(v) - u[3 + i] for i, v in enumerate((A.x, A.y, A.z))]
+    kd += [th[i].diff(t) - u[6 + i] for i in range(nj)]
+
+    def build(name):
+        if name in frames:
+            return
+        b = tree.body(name)
+        build(b.parent)
+        jt: Revolute = b.joint
+        Fp, Pp = frames[b.parent], points[b.parent]
+        axis = (Fp.x, Fp.y, Fp.z)[jt.axis - 1]
+        Fc = me.ReferenceFrame("F_" + name)
+        Fc.orient_axis(Fp, axis, th[jidx[name]])
+        h = jt.offset
+        Pc = Pp.locatenew("P_" + name, h[0] * Fp.x + h[1] * Fp.y + h[2] * Fp.z)
+        Pc.v2pt_theory(Pp, N, Fp)
+        frames[name], points[name] = Fc, Pc
+        k = jidx[name]
+        loads.append((Fc, tau[k] * axis))  # motor torque on the child
+        loads.append((Fp, -tau[k] * axis))  # and its reaction on the parent
+
+    for b in tree.bodies:
+        build(b.name)
+    for b in tree.bodies:
+        Fb, Pb = frames[b.name], points[b.name]
+        J = b.inertia
+        I = me.inertia(Fb, J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[1, 2], J[0, 2])
+        rigid.append(me.RigidBody("B_" + b.name, Pb, Fb, b.mass, (I, Pb)))
+        loads.append((Pb, -b.mass * tree.g * N.z))  # gravity
+    loads.append((P, F[0] * N.x + F[1] * N.y + F[2] * N.z))
+    loads.append((A, Mw[0] * A.x + Mw[1] * A.y + Mw[2] * A.z))
+
+    q = list(x) + list(ang) + th
+    km = me.KanesMethod(N, q_ind=q, u_ind=u, kd_eqs=kd)
+    km.kanes_equations(rigid, loads)
+    Mk = km.mass_matrix
+    fk = km.forcing
+    qs = sp.symbols(f"q0:{len(q)}")
+    us = sp.symbols(f"v0:{len(u)}")
+    sub = dict(zip(q, qs)) | dict(zip(u, us))
+    Mk = Mk.xreplace(sub)
+    fk = fk.xreplace(sub)
+    args = (qs[3:6], qs[6:], us, F, Mw, tuple(tau))
+    m_fun = sp.lambdify((qs[3:6], qs[6:]), Mk, "numpy")
+    f_fun = sp.lambdify(args, fk, "numpy")
+
+    def mass_matrix(angles, joint_angles):
+        return np.asarray(m_fun(tuple(angles), tuple(joint_angles)), dtype=float)
+
+    def forcing(angles, joint_angles, u_, force=(0, 0, 0), moment=(0, 0, 0), tau_=None):
+        tau_ = tuple(np.zeros(nj)) if tau_ is None else tuple(tau_)
+        return np.asarray(f_fun(tuple(angles), tuple(joint_angles), tuple(u_), tuple(force), tuple(moment), tau_),
+                          dtype=float).reshape(-1)
+
+    return KaneModel(mass_matrix=mass_matrix, forcing=forcing, kane=km)

@@ -1,0 +1,238 @@
+"""Numeric interface to the compiled MFM equations of motion (eq 80) of a body tree.
+
+State layout (used everywhere in mfmlab.multibody):
+
+* ``q`` (12 + n_joints,): root position x_C (m, inertial), root attitude R row by row (9 entries,
+  body-to-inertial), joint angles (rad, essential order of :meth:`BodyTree.joints`);
+* ``u`` (6 + n_joints,): the essential generalized velocities of eq 50: ẋ_C (m/s, inertial),
+  ω (rad/s, root axes), joint rates (rad/s).
+
+Eq 80 is M*(q) u̇ + [N*(q, u) u − F*(q, τ, F, M^(w))] = 0; :meth:`CompiledEOM.mass_matrix` gives M*,
+:meth:`CompiledEOM.rhs_terms` the bracket.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mfmlab.frames import check_rotation, exp_so3, rot_x, rot_y, rot_z
+from mfmlab.multibody.codegen import load_module
+from mfmlab.multibody.tree import BodyTree
+
+__all__ = ["CompiledEOM", "compile_tree"]
+
+_ROT = {1: rot_x, 2: rot_y, 3: rot_z}
+
+
+def _vec(a, n: int, name: str) -> np.ndarray:
+    v = np.zeros(n) if a is None else np.ascontiguousarray(a, dtype=float).reshape(-1)
+    if v.shape != (n,):
+        raise ValueError(f"{name} must have {n} entries, got {v.size}")
+    return v
+
+
+class CompiledEOM:
+    """Fast numeric M*, N*u − F*, B of a :class:`BodyTree` (eqs 51, 80, 93–95).
+
+    Build it with :func:`compile_tree` (or ``BodyTree.compile()``-style helper ``compile_tree(tree)``).
+
+    Attributes
+    ----------
+    tree : BodyTree
+    n : int
+        Number of essential generalized velocities.
+    names : list of str
+        Their names (eq 50 order).
+    params : numpy.ndarray
+        The numeric parameter vector (``tree.parameters()``).
+    symbolic : SymbolicEOM or None
+        The sympy derivation when this process derived it (None when loaded from the disk cache;
+        call :func:`mfmlab.multibody.derive.derive` for it).
+    """
+
+    def __init__(self, tree: BodyTree, module, symbolic=None):
+        self.tree = tree
+        self.module = module
+        self.symbolic = symbolic
+        self.names = tree.essential_names()
+        self.joints = tree.joints()
+        self.n = len(self.names)
+        self.params = tree.parameters()
+        self._bodies = tree.bodies
+
+    # -- state helpers --------------------------------------------------------------------------------
+    def make_state(self, *, x=(0.0, 0.0, 0.0), R=None, angles=None, xdot=(0.0, 0.0, 0.0),
+                   omega=(0.0, 0.0, 0.0), rates=None) -> tuple[np.ndarray, np.ndarray]:
+        """Pack (q, u) from named parts.
+
+        Parameters
+        ----------
+        x : 3 floats, m (inertial).  R : (3, 3) rotation (default I).  angles : joint angles, rad.
+        xdot : 3 floats, m/s (inertial).  omega : 3 floats, rad/s (root axes).  rates : joint rates, rad/s.
+        """
+        nj = len(self.joints)
+        Rm = np.eye(3) if R is None else check_rotation(R, "R")
+        q = np.concatenate([_vec(x, 3, "x"), Rm.reshape(-1), _vec(angles, nj, "angles")])
+        u = np.concatenate([_vec(xdot, 3, "xdot"), _vec(omega, 3, "omega"), _vec(rates, nj, "rates")])
+        return q, u
+
+    def _q(self, q) -> np.ndarray:
+        return _vec(q, 12 + len(self.joints), "q")
+
+    def _u(self, u) -> np.ndarray:
+        return _vec(u, self.n, "u")
+
+    # -- eq 80 ------------------------------------------------------------------------------------------
+    def mass_matrix(self, q) -> np.ndarray:
+        """M* = BᵀMB (eq 93), shape (n, n), SI units (kg, kg·m, kg·m²)."""
+        return self.module.mass_matrix(self._q(q), self.params)
+
+    def rhs_terms(self, q, u, *, tau=None, force=None, moment=None) -> np.ndarray:
+        """N*u − F* (eqs 94–95), shape (n,), so that eq 80 is M* u̇ + rhs_terms = 0.
+
+        Parameters
+        ----------
+        q, u : arrays (see module docstring).
+        tau : array_like (n_joints,), N·m, optional
+            Motor torque of each revolute joint (action on the child, reaction on the parent).
+        force : 3 floats, N, optional
+            External force on the root CG, inertial components (waves + buoyancy, eq 72).
+        moment : 3 floats, N·m, optional
+            External moment on the root, root axes (M^(w), eq 72).
+        """
+        return self.module.bias(self._q(q), self._u(u), _vec(force, 3, "force"), _vec(moment, 3, "moment"),
+                                _vec(tau, len(self.joints), "tau"), self.params)
+
+    def b_matrix(self, q) -> np.ndarray:
+        """B (eq 51), shape (6·n_bodies, n): generalized velocities X̊ = B u (eq 52)."""
+        return self.module.b_matrix(self._q(q), self.params)
+
+    def accelerations(self, q, u, *, tau=None, force=None, moment=None, locked=()) -> np.ndarray:
+        """u̇ from eq 80; joints named in ``locked`` are held (their rate derivative is 0, the needed
+        torque is a workless constraint)."""
+        Ms = self.mass_matrix(q)
+        rhs = self.rhs_terms(q, u, tau=tau, force=force, moment=moment)
+        free = [i for i, nm in enumerate(self.names) if nm not in set(locked)]
+        udot = np.zeros(self.n)
+        udot[free] = np.linalg.solve(Ms[np.ix_(free, free)], -rhs[free])  # M* u̇ = −(N*u − F*) (eq 80)
+        return udot
+
+    def qdot(self, q, u) -> np.ndarray:
+        """q̇: ẋ, Ṙ = R ω̂ (eq 103), joint rates."""
+        q, u = self._q(q), self._u(u)
+        R = q[3:12].reshape(3, 3)
+        w = u[3:6]
+        W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        return np.concatenate([u[:3], (R @ W).reshape(-1), u[6:]])
+
+    def derivative(self, t: float, y, *, tau=None, force=None, moment=None, locked=()) -> np.ndarray:
+        """d/dt of y = (q, u) for ODE solvers (signature ``f(t, y)``)."""
+        k = 12 + len(self.joints)
+        q, u = y[:k], y[k:]
+        return np.concatenate([self.qdot(q, u),
+                               self.accelerations(q, u, tau=tau, force=force, moment=moment, locked=locked)])
+
+    def barge_response(self, R, omega, angles, rates, accels, *, xdot=(0.0, 0.0, 0.0), moment=None,
+                       force=None, translation: bool = False) -> dict:
+        """Root accelerations for PRESCRIBED joint angles, rates and accelerations (eqs 91–92).
+
+        With ``translation=False`` (the thesis's assumption before eq 91: the barge is held at ẋ = ẍ = 0)
+        only rows 4–6 of eq 80 are solved: M*_ωω ω̇ = −(N*u − F*)_ω − M*_ωj θ̈. With ``translation=True``
+        rows 1–6 are solved for (ẍ, ω̇).
+
+        Parameters
+        ----------
+        R : (3, 3) barge attitude.  omega : 3 floats, rad/s, barge axes.
+        angles, rates, accels : arrays (n_joints,), rad, rad/s, rad/s², essential order.
+        xdot : 3 floats, m/s (inertial).  moment : 3 floats, N·m, barge axes.  force : 3 floats, N, inertial.
+
+        Returns
+        -------
+        dict with ``omega_dot`` (3,) rad/s², ``xddot`` (3,) m/s² (zeros if translation is False) and
+        ``joint_torque`` (n_joints,) N·m: the motor torques that realise the prescribed joint motion.
+        """
+        q, u = self.make_state(R=R, angles=angles, xdot=xdot if translation else (0.0, 0.0, 0.0),
+                               omega=omega, rates=rates)
+        acc = _vec(accels, len(self.joints), "accels")
+        nj = len(self.joints)
+        Ms = self.mass_matrix(q)
+        rhs0 = self.rhs_terms(q, u, force=force, moment=moment)  # with τ = 0
+        rows = slice(0, 6) if translation else slice(3, 6)
+        r = np.arange(self.n)[rows]
+        b = -rhs0[r] - Ms[np.ix_(r, np.arange(6, self.n))] @ acc
+        sol = np.linalg.solve(Ms[np.ix_(r, r)], b)
+        udot = np.concatenate([np.zeros(6), acc])
+        udot[r] = sol
+        # joint rows: M*_j u̇ + (N*u − F*)_j(τ=0) − τ = 0, since F*_j contains +τ_j
+        tau = Ms[6:] @ udot + rhs0[6:]
+        return {"omega_dot": udot[3:6], "xddot": udot[0:3] if translation else np.zeros(3),
+                "joint_torque": tau[:nj]}
+
+    # -- kinematics and invariants --------------------------------------------------------------------
+    def poses(self, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Forward kinematics {body: (R, x)} (eqs 5, 8, 24), computed numerically from the tree."""
+        q = self._q(q)
+        th = dict(zip(self.joints, q[12:]))
+        out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+        def visit(b):
+            if b.name in out:
+                return out[b.name]
+            if b.parent is None:
+                out[b.name] = (q[3:12].reshape(3, 3), q[:3].copy())
+            else:
+                Rp, xp = visit(self.tree.body(b.parent))
+                out[b.name] = (Rp @ _ROT[b.joint.axis](th[b.name]), xp + Rp @ np.asarray(b.joint.offset))
+            return out[b.name]
+
+        for b in self._bodies:
+            visit(b)
+        return out
+
+    def body_velocities(self, q, u) -> np.ndarray:
+        """(n_bodies, 6): ẋ_C (m/s, inertial) and ω (rad/s, body axes) of each body, X̊ = B u (eq 51)."""
+        return (self.b_matrix(q) @ self._u(u)).reshape(-1, 6)
+
+    def kinetic_energy(self, q, u) -> float:
+        """K = ½ X̊ᵀ M X̊ (eq 57), J."""
+        V = self.body_velocities(q, u)
+        return float(sum(0.5 * b.mass * v[:3] @ v[:3] + 0.5 * v[3:] @ b.inertia @ v[3:]
+                         for b, v in zip(self._bodies, V)))
+
+    def potential_energy(self, q) -> float:
+        """U = Σ m g x3 (eq 60), J."""
+        P = self.poses(q)
+        return float(sum(b.mass * self.tree.g * P[b.name][1][2] for b in self._bodies))
+
+    def angular_momentum(self, q, u) -> np.ndarray:
+        """Total angular momentum about the system CG, inertial components, kg·m²/s (eqs 55–56)."""
+        P = self.poses(q)
+        V = self.body_velocities(q, u)
+        m = np.array([b.mass for b in self._bodies])
+        X = np.array([P[b.name][1] for b in self._bodies])
+        xc = m @ X / m.sum()
+        vc = m @ V[:, :3] / m.sum()
+        H = np.zeros(3)
+        for b, v, xb in zip(self._bodies, V, X):
+            Rb = P[b.name][0]
+            H += Rb @ (b.inertia @ v[3:]) + b.mass * np.cross(xb - xc, v[:3] - vc)  # R J ω + m r × v
+        return H
+
+    def step_rk4(self, q, u, dt: float, **loads) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step for (q, u) with the attitude advanced on SO(3) by the mid-step ω (eq 104)."""
+        k = 12 + len(self.joints)
+        y = np.concatenate([q, u])
+        f = lambda yy: self.derivative(0.0, yy, **loads)
+        k1 = f(y)
+        k2 = f(y + 0.5 * dt * k1)
+        k3 = f(y + 0.5 * dt * k2)
+        k4 = f(y + dt * k3)
+        y1 = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        w_mid = y[k + 3:k + 6] + 0.5 * (y1[k + 3:k + 6] - y[k + 3:k + 6])
+        y1[3:12] = (q[3:12].reshape(3, 3) @ exp_so3(dt * w_mid)).reshape(-1)  # R(t+Δt) = R exp(Δt ω̂) (eq 104)
+        return y1[:k], y1[k:]
+
+
+def compile_tree(tree: BodyTree, *, rebuild: bool = False) -> CompiledEOM:
+    """Derive (or load from the disk cache) and compile the EOM of ``tree``; see :class:`CompiledEOM`."""
+    mod, sym = load_module(tree, rebuild=rebuild)
+    return CompiledEOM(tree, mod, sym)
