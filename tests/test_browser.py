@@ -1,0 +1,292 @@
+"""The course in a real browser: JupyterLab from .venv, driven headless in Debian's Chromium by Playwright.
+
+nbclient proves a notebook's Python runs; it cannot see a widget that never renders ("Error displaying widget"), a
+slider that moves nothing, or a front-end extension out of step with the kernel package. These tests open the
+notebooks in JupyterLab as a student does (Run ▸ Run All Cells), move the sliders from the keyboard, and compare
+the figure before and after. Screenshots go to ``artifacts/browser/`` and the time taken to
+``artifacts/browser/timing.txt``.
+
+One JupyterLab server, one Chromium and one page serve the whole module (``xdist_group("browser")``: with
+``--dist loadgroup`` they run in one xdist worker). The harness is proven first on notebooks written by the test
+itself (``tests/browser/probes.py``), including one that is broken on purpose, so every check is shown to fail when
+it should.
+"""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from browser import probes
+from browser.chromium import why_unavailable
+
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser")]
+
+ROOT = Path(__file__).resolve().parents[1]
+SHOTS = ROOT / "artifacts" / "browser"
+WIDGET_NOTEBOOKS = {"04", "05"}  # checked slider by slider below; every other notebook is checked for a clean run
+COURSE = sorted(p for p in (ROOT / "notebooks").glob("*.ipynb") if p.name[:2] not in WIDGET_NOTEBOOKS)
+
+SLIDERS_04 = ("Rotor speed [rad/s]", "Precession amplitude [rad]", "Precession period [s]")
+SLIDERS_05 = ("Gain K",)
+
+RUN_ALL_TIMEOUT = 120.0  # s, one notebook's Run All (each must run in < 60 s headless)
+REDRAW_TIMEOUT = 60.0    # s, from a slider move to the redrawn figure
+TIMES: dict[str, float] = {}  # s, per check, written to artifacts/browser/timing.txt
+
+
+# -- fixtures -----------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    """A JupyterLab server on a temporary copy of the course, and one Chromium page showing it."""
+    reason = why_unavailable()
+    if reason:
+        pytest.skip(reason)
+    from playwright.sync_api import sync_playwright
+
+    from browser.chromium import launch
+    from browser.lab import LabPage
+    from browser.server import JupyterLabServer, copy_course
+
+    tmp = tmp_path_factory.mktemp("browser")
+    root = copy_course(ROOT, tmp / "course")  # the server writes outputs here, never into the repository
+    paths = probes.write_probes(root)
+    t0 = time.perf_counter()
+    server = JupyterLabServer(root, tmp / "state").start()
+    pw = sync_playwright().start()
+    try:
+        context = launch(pw, tmp / "chromium-profile")
+        page = context.pages[0] if context.pages else context.new_page()
+        page.set_default_timeout(30_000)  # ms
+        lab = LabPage(page, server, SHOTS)
+        lab.probe_paths = paths
+        TIMES["start server + browser"] = time.perf_counter() - t0
+        yield lab
+        context.close()
+    finally:
+        pw.stop()
+        server.stop()
+        _report_times()
+
+
+@pytest.fixture(autouse=True)
+def _timed(request):
+    """Record each test's wall time (s) for artifacts/browser/timing.txt (printed, never asserted)."""
+    t0 = time.perf_counter()
+    yield
+    TIMES[request.node.name] = time.perf_counter() - t0
+
+
+def _report_times() -> None:
+    if not TIMES:
+        return
+    widget = sum(v for k, v in TIMES.items() if k.startswith(("test_notebook_04", "test_notebook_05")))
+    lines = [f"{k:<60s} {v:7.1f} s" for k, v in TIMES.items()]
+    lines.append(f"{'notebooks 04-05 (budget 120 s)':<60s} {widget:7.1f} s")
+    lines.append(f"{'whole browser module (budget 180 s)':<60s} {sum(TIMES.values()):7.1f} s")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    (SHOTS / "timing.txt").write_text("\n".join(lines) + "\n")
+    print("\nbrowser timing (artifacts/browser/timing.txt):\n" + "\n".join(lines))
+
+
+def _open_and_run(lab, path: str) -> dict:
+    state = lab.open(path)
+    assert state["kernel"] == "mfmlab", f"{path} opened with kernel {state['kernel']!r}, not the course kernel 'mfmlab'"
+    state = lab.run_all(timeout=RUN_ALL_TIMEOUT)
+    return state
+
+
+def _course_path(nn: str) -> Path | None:
+    found = sorted((ROOT / "notebooks").glob(f"{nn}-*.ipynb"))
+    return found[0] if found else None
+
+
+# -- the environment ----------------------------------------------------------------------------------------------
+def test_lab_has_widget_extensions_and_course_kernel(lab):
+    """JupyterLab from .venv lists the ipywidgets 8 front end (jupyterlab_widgets) and ipympl, enabled and OK, and
+    its server offers the kernel ``mfmlab`` running the test interpreter."""
+    out = subprocess.run([sys.executable, "-m", "jupyter", "labextension", "list"], capture_output=True, text=True,
+                         timeout=60)
+    listing = re.sub(r"\x1b\[[0-9;]*m", "", out.stdout + out.stderr)  # drop colour codes
+    manager = re.search(r"@jupyter-widgets/jupyterlab-manager v(\d+)\.\S+ enabled OK", listing)
+    assert manager, f"the ipywidgets front end is not enabled in JupyterLab:\n{listing}"
+    assert manager.group(1) == "5", f"jupyterlab-manager v{manager.group(1)}.x does not pair with ipywidgets 8"
+    assert re.search(r"jupyter-matplotlib v\S+ enabled OK", listing), f"ipympl front end missing:\n{listing}"
+    specs = lab.server.api("GET", "/api/kernelspecs")["kernelspecs"]
+    assert "mfmlab" in specs, f"the server does not see the mfmlab kernel: {sorted(specs)}"
+    argv0 = Path(specs["mfmlab"]["spec"]["argv"][0])
+    assert argv0.resolve() == Path(sys.executable).resolve(), f"kernel mfmlab runs {argv0}, not {sys.executable}"
+
+
+# -- the harness, proven on notebooks the test writes ---------------------------------------------------------------
+def test_probe_slider_redraws_figure(lab):
+    """A keyboard move of a ``continuous_update=False`` slider redraws the ``mfmlab-figure`` image; reading the
+    figure twice without a move gives identical bytes and 0 changed pixels (so the comparison can tell)."""
+    from browser.lab import changed_pixels
+
+    _open_and_run(lab, lab.probe_paths["widget"])
+    assert lab.problems() == []
+    desc = "Rotor speed [rad/s]"
+    slider = lab.slider(desc)
+    assert slider.count() == 1
+    output = lab.output_with_slider(desc).first
+    assert output.locator(".mfmlab-controls").filter(has=lab.slider(desc)).count() == 1
+    img = lab.figure_in(output)
+    lab.shot("probe-widget-before", output)
+    before, src, shot_before = lab.image_bytes(img), img.get_attribute("src"), img.screenshot()
+    assert lab.image_bytes(img) == before and changed_pixels(shot_before, img.screenshot()) == 0.0
+    assert img.evaluate("i => [i.naturalWidth, i.naturalHeight]") == list(probes.WIDGET_PX)
+    assert lab.readout(slider) == "10.00"
+
+    lab.move_slider(slider, "ArrowRight")
+    src = lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
+    assert lab.readout(slider) == "11.00"  # one step of 1.0
+    lab.move_slider(slider, "End")
+    lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
+    assert lab.readout(slider) == "100.00"  # the maximum
+    after, shot_after = lab.image_bytes(img), img.screenshot()
+    lab.shot("probe-widget-after", output)
+    assert after != before
+    assert changed_pixels(shot_before, shot_after) > 0.01, "the redrawn figure looks the same as before"
+    assert lab.problems() == []
+    lab.save_and_close()
+
+
+def test_probe_animation_renders_and_plays(lab):
+    """A 3D ``FuncAnimation.to_jshtml()`` output shows its frame image (180 x 180 px) and controls, and Play
+    changes the frame."""
+    from browser.lab import changed_pixels
+
+    _open_and_run(lab, lab.probe_paths["animation"])
+    assert lab.problems() == []
+    anims = lab.animations()
+    assert anims.count() == 1
+    anim = anims.first
+    img = anim.locator("img[id^='_anim_img']")
+    assert img.evaluate("i => [i.naturalWidth, i.naturalHeight]") == list(probes.ANIMATION_PX)
+    for title in ("Play", "Pause", "Next frame", "First frame"):
+        assert anim.locator(f"button[title='{title}']").is_visible(), f"animation button {title!r} not shown"
+    first, later = lab.play_until_frame_changes(anim)
+    assert first.startswith("data:image/png;base64,") and later != first, "Play did not change the frame"
+    anim.locator("button[title='First frame']").click()
+    shot_first = img.screenshot()
+    anim.locator("button[title='Next frame']").click()
+    assert changed_pixels(shot_first, img.screenshot()) > 0.001, "the next frame looks the same as the first"
+    lab.shot("probe-animation", anim)
+    assert lab.problems() == []
+    lab.save_and_close()
+
+
+def test_probe_breakage_is_detected(lab):
+    """A widget whose front-end module is missing and a cell that raises are both reported: the checks that the
+    course notebooks must pass are able to fail."""
+    _open_and_run(lab, lab.probe_paths["broken"])
+    errors = lab.error_outputs()
+    assert any("ValueError: probe: this cell fails on purpose" in e for e in errors), errors
+    failures = lab.render_failures()
+    assert failures, "a widget with no front-end module was not reported"
+    assert any("Failed to load model class" in f or "error widget" in f for f in failures), failures
+    lab.shot("probe-broken")
+    lab.save_and_close()
+
+
+# -- the widget notebooks ------------------------------------------------------------------------------------------
+def _check_widget_notebook(lab, nb: Path, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> list[str]:
+    """Run ``nb``, then move each slider and prove its figure redraws; return the sliders moved."""
+    from browser.lab import changed_pixels
+
+    rel = f"notebooks/{nb.name}"
+    stem = nb.stem
+    _open_and_run(lab, rel)
+    assert lab.problems() == [], f"{nb.name} after Run All"
+    present = [d for d in required + optional if lab.slider(d).count()]
+    missing = [d for d in required if d not in present]
+    assert not missing, f"{nb.name}: no slider described exactly {missing}"
+    first_output = lab.output_with_slider(present[0]).first
+    first_output.scroll_into_view_if_needed()
+    lab.shot(f"{stem}-before")
+    for k, desc in enumerate(present):
+        slider = lab.slider(desc).first
+        output = lab.output_with_slider(desc).first
+        assert output.locator(".mfmlab-controls").filter(has=lab.slider(desc)).count(), \
+            f"{nb.name}: slider {desc!r} is not inside a box of class mfmlab-controls"
+        img = lab.figure_in(output)
+        assert img.count(), f"{nb.name}: no ipywidgets.Image of class mfmlab-figure beside slider {desc!r}"
+        slug = re.sub(r"[^a-z0-9]+", "-", desc.lower()).strip("-")
+        if k == 0:
+            lab.shot(f"{stem}-figure-before", output)
+        before, src, shot_before, value = lab.image_bytes(img), img.get_attribute("src"), img.screenshot(), \
+            lab.readout(slider)
+        lab.move_slider(slider, "End")
+        if lab.readout(slider) == value:  # it already sat at its maximum
+            lab.move_slider(slider, "Home")
+        new_value = lab.readout(slider)
+        assert new_value != value, f"{nb.name}: slider {desc!r} did not move from {value}"
+        lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
+        after, shot_after = lab.image_bytes(img), img.screenshot()
+        assert after != before, f"{nb.name}: moving {desc!r} {value} -> {new_value} left the figure bytes unchanged"
+        frac = changed_pixels(shot_before, shot_after)
+        assert frac > 0.0, f"{nb.name}: moving {desc!r} {value} -> {new_value} changed no pixel of the figure"
+        print(f"{nb.name}: {desc} {value} -> {new_value}: {100 * frac:.1f} % of the figure's pixels changed")
+        lab.shot(f"{stem}-{slug}-after", output)
+    first_output.scroll_into_view_if_needed()
+    lab.shot(f"{stem}-after")
+    assert lab.problems() == [], f"{nb.name} after the slider moves"
+    return present
+
+
+def test_notebook_04_sliders_and_animation(lab):
+    """Notebook 04: Run All renders cleanly; rotor speed, precession amplitude and period sliders each redraw the
+    figure; the 3D animation shows its frame image and controls and plays."""
+    from browser.lab import changed_pixels
+
+    nb = _course_path("04")
+    if nb is None:
+        pytest.skip("notebook 04 not present")
+    t0 = time.perf_counter()
+    _check_widget_notebook(lab, nb, SLIDERS_04)
+    anims = lab.animations()
+    assert anims.count() >= 1, f"{nb.name}: no FuncAnimation.to_jshtml() output (div.animation) rendered"
+    anim = anims.first
+    img = anim.locator("img[id^='_anim_img']")
+    size = img.evaluate("i => [i.naturalWidth, i.naturalHeight]")
+    assert min(size) > 0, f"{nb.name}: the animation's frame image is empty ({size})"
+    for title in ("Play", "Pause", "Next frame"):
+        assert anim.locator(f"button[title='{title}']").is_visible(), f"{nb.name}: animation button {title!r} hidden"
+    first, later = lab.play_until_frame_changes(anim)
+    assert later != first, f"{nb.name}: Play did not change the animation's frame"
+    anim.locator("button[title='First frame']").click()
+    shot_first = img.screenshot()
+    anim.locator("button[title='Next frame']").click()
+    assert changed_pixels(shot_first, img.screenshot()) > 0.0, f"{nb.name}: the next frame looks like the first"
+    lab.shot(f"{nb.stem}-animation", anim)
+    assert lab.problems() == []
+    lab.save_and_close()
+    print(f"browser: {nb.name} checked in {time.perf_counter() - t0:.1f} s")
+
+
+def test_notebook_05_sliders(lab):
+    """Notebook 05: Run All renders cleanly; the gain slider (and any gyro sliders it shows) redraw the figure."""
+    nb = _course_path("05")
+    if nb is None:
+        pytest.skip("notebook 05 not present")
+    t0 = time.perf_counter()
+    _check_widget_notebook(lab, nb, SLIDERS_05, optional=SLIDERS_04)
+    lab.save_and_close()
+    print(f"browser: {nb.name} checked in {time.perf_counter() - t0:.1f} s")
+
+
+# -- every other notebook ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("nb", COURSE, ids=[p.stem for p in COURSE])
+def test_notebook_renders_and_runs_cleanly(lab, nb: Path):
+    """Run All in JupyterLab: every code cell runs, no error output, no failed render, no console error."""
+    state = _open_and_run(lab, f"notebooks/{nb.name}")
+    problems = lab.problems()
+    lab.shot(nb.stem)
+    assert problems == [], f"{nb.name}: {problems}"
+    assert state["unrun"] == 0, f"{nb.name}: {state['unrun']} of {state['code']} code cells did not run"
+    lab.save_and_close()
