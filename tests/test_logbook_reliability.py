@@ -1,0 +1,143 @@
+"""Reliability of the SQLite logbook: imports are atomic under SIGKILL, and two writing processes
+neither corrupt the store nor lose runs (the second waits, or gets a LogbookBusy naming the holder)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_logbook_helpers import write_qtm_fixture
+
+from mfmlab.logbook import Logbook, LogbookBusy
+
+IMPORTER = r"""
+import sys, time
+from mfmlab.logbook import Logbook
+db, busy, *files = sys.argv[1:]
+with Logbook.open(db, busy_timeout=float(busy)) as lb:
+    print("ready", flush=True)
+    t0 = time.perf_counter()
+    for f in files:
+        lb.import_run(f, kind="decay", lc="LC0", on_duplicate="skip")
+    print("done", time.perf_counter() - t0, flush=True)
+"""
+
+HOLDER = r"""
+import sys, time
+from mfmlab.logbook import Logbook
+lb = Logbook.open(sys.argv[1])
+with lb._db.write("holding the lock for the test"):
+    print("locked", flush=True)
+    time.sleep(float(sys.argv[2]))
+print("released", flush=True)
+"""
+
+REQUIRED = ["session_id", "kind", "lc", "status", "raw_sha256", "sample_rate_hz", "n_frames", "original_name", "imported_at"]
+
+
+def _spawn(script: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", script, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _wait_line(proc: subprocess.Popen, word: str) -> str:
+    line = proc.stdout.readline()
+    assert line.startswith(word), f"child said {line!r}; stderr: {proc.stderr.read() if proc.poll() is not None else ''}"
+    return line
+
+
+def _check_consistent(db: Path) -> "pd.DataFrame":  # noqa: F821
+    with Logbook.open(db) as lb:
+        v = lb.verify()
+        runs = lb.runs()
+    assert not v["problem"].any(), v[v["problem"]].to_string()
+    assert set(v["state"]) <= {"ok", "orphan", "unfinished"}
+    assert runs[REQUIRED].notna().all().all(), "a half-written run row"
+    assert runs["raw_sha256"].is_unique
+    return runs
+
+
+@pytest.fixture
+def campaign(tmp_path):
+    db = tmp_path / "lb"
+    with Logbook.init(db) as lb:
+        lb.new_session(operator="kill test", tank="HVL wave tank")
+    files = [write_qtm_fixture(tmp_path / f"decay{i:02d}.tsv", n_frames=60, seed=1000 + i) for i in range(50)]
+    return db, [str(f) for f in files]
+
+
+def test_sigkill_during_import_loses_nothing(campaign, tmp_path):
+    """An importer of 50 files is SIGKILLed 6 times at random moments (seeded RNG, delays drawn within
+    the measured length of an uninterrupted import); after every kill the logbook reopens, verify
+    reports no problem (orphan/unfinished raw files only), no run row is incomplete, every committed
+    run is still there; finishing the import then gives exactly the 50 files, each once."""
+    db, files = campaign
+    calib = tmp_path / "calib"
+    with Logbook.init(calib) as lb:
+        lb.new_session(operator="calibration", tank="-")
+    p = _spawn(IMPORTER, str(calib), "10", *files)
+    _wait_line(p, "ready")
+    span = float(_wait_line(p, "done").split()[1])  # s, length of one full import
+    p.wait(timeout=60)
+    rng = np.random.default_rng(2017)
+    committed: set[str] = set()
+    mid = 0
+    for _ in range(6):
+        p = _spawn(IMPORTER, str(db), "10", *files)
+        _wait_line(p, "ready")
+        left = 1.0 - len(committed) / len(files)  # the importer skips what is already in
+        time.sleep(rng.uniform(0.0, 0.9) * span * max(left, 0.1))
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=30)
+        runs = _check_consistent(db)
+        now = set(runs["raw_sha256"])
+        assert committed <= now, "a committed run disappeared after SIGKILL"
+        mid += len(committed) < len(now) < len(files)
+        committed = now
+    p = _spawn(IMPORTER, str(db), "10", *files)
+    _wait_line(p, "ready")
+    _wait_line(p, "done")
+    assert p.wait(timeout=60) == 0
+    runs = _check_consistent(db)
+    assert sorted(runs["original_name"]) == sorted(Path(f).name for f in files)
+    print(f"{mid} of 6 kills landed mid-import; {len(committed)} runs were committed before the last kill")
+
+
+def test_two_importers_at_once(campaign, tmp_path):
+    """Two processes import overlapping file lists at the same time (10 files in both): all 50
+    distinct files end up exactly once, SQLite's integrity check passes and every raw file verifies."""
+    db, files = campaign
+    a = _spawn(IMPORTER, str(db), "30", *files[:30])
+    b = _spawn(IMPORTER, str(db), "30", *files[20:][::-1])
+    for p in (a, b):
+        out, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    runs = _check_consistent(db)
+    assert len(runs) == 50 and set(runs["original_name"]) == {Path(f).name for f in files}
+
+
+def test_second_writer_gets_logbook_busy_naming_the_holder(campaign):
+    """While another process holds the write lock, a writer with a 0.3 s busy timeout gets
+    LogbookBusy naming the holder's pid and what it is doing; with a 20 s timeout it waits for the
+    holder to finish and then succeeds. Readers are not blocked meanwhile (WAL)."""
+    db, files = campaign
+    holder = _spawn(HOLDER, str(db), "2.0")
+    _wait_line(holder, "locked")
+    try:
+        with Logbook.open(db, busy_timeout=0.3) as lb:
+            assert lb.runs().empty  # a reader does not wait
+            with pytest.raises(LogbookBusy) as err:
+                lb.import_run(files[0], kind="decay", lc="LC0")
+        msg = str(err.value)
+        assert f"pid {holder.pid}" in msg and "holding the lock for the test" in msg and "still running" in msg
+        with Logbook.open(db, busy_timeout=20.0) as lb:
+            rid = lb.import_run(files[0], kind="decay", lc="LC0")
+        assert holder.poll() is not None or holder.stdout.readline().startswith("released")
+    finally:
+        holder.wait(timeout=30)
+    assert list(_check_consistent(db).index) == [rid]
