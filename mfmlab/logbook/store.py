@@ -25,7 +25,7 @@ from mfmlab.logbook.backend import Backend, locate, require_exists
 from mfmlab.logbook.errors import DuplicateRunError, LogbookError, LogbookValidationError, UnknownRunError
 from mfmlab.logbook.maintenance import MaintenanceMixin
 from mfmlab.logbook.migrations import create_schema, migrate, now_utc, read_version
-from mfmlab.logbook.raw import RawStore
+from mfmlab.logbook.raw import RawStore, sha256_file
 from mfmlab.logbook.schema import metadata_v2
 from mfmlab.logbook.validate import _csv_info, check_rate, inspect_raw, validate_meta
 
@@ -203,6 +203,12 @@ class Logbook(MaintenanceMixin):
             raise ValueError(f"on_duplicate: {on_duplicate!r} must be 'error' or 'skip'")
         meta = validate_meta(kind=kind, lc=lc, heading=heading, wave_height=wave_height, wave_period=wave_period,
                              return_period=return_period, repeat=repeat, rate=rate)
+        if not Path(path).is_file():
+            raise LogbookValidationError(f"file {path}: not found")
+        with self._db.read() as conn:  # a duplicate costs one hash, not a parse and a copy
+            existing = conn.execute(select(T["runs"].c.id).where(T["runs"].c.raw_sha256 == sha256_file(path))).scalar()
+        if existing is not None:
+            return self._duplicate(existing, str(path), on_duplicate)
         info = inspect_raw(path)
         sample_rate = check_rate(meta.rate, info, f"file {path}")
         sha, size = self.raw.put(path)
