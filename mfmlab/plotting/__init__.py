@@ -1,0 +1,1 @@
+"""Plot and animation helpers: the package draws, the notebooks call one function per figure."""

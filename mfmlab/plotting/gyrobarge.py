@@ -1,0 +1,160 @@
+"""Figures and the 3D animation of the gyro barge (thesis Figs 24–25; Appendix F's web page, redone).
+
+Every function returns its matplotlib Figure (``animate`` returns HTML text or the animation).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mfmlab.gyro.run import Run
+
+__all__ = ["plot_rates", "plot_angles", "plot_study", "plot_roll_comparison", "animate", "barge_geometry"]
+
+
+def _fig_ax(ax, figsize=(7.0, 3.6)):
+    if ax is not None:
+        return ax.figure, ax
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def plot_rates(df: pd.DataFrame, *, ax=None, title: str | None = None) -> Figure:
+    """ω1, ω2, ω3 (rad/s, barge axes) against t (s): thesis Fig. 24."""
+    fig, ax = _fig_ax(ax)
+    for col, lab in (("omega1", "ω1 (roll)"), ("omega2", "ω2 (pitch)"), ("omega3", "ω3 (yaw)")):
+        ax.plot(df.index, df[col], label=lab)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("angular velocity [rad/s]")
+    ax.set_title(title or "Barge angular velocity (cf. thesis Fig. 24)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    return fig
+
+
+def plot_angles(df: pd.DataFrame, *, ax=None, title: str | None = None) -> Figure:
+    """Roll, pitch, yaw (deg, ZYX) against t (s): thesis Fig. 25."""
+    fig, ax = _fig_ax(ax)
+    for col in ("roll", "pitch", "yaw"):
+        ax.plot(df.index, np.degrees(df[col]), label=f"{col}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("angle [deg]")
+    ax.set_title(title or "Barge attitude, ZYX angles (cf. thesis Fig. 25)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    return fig
+
+
+def plot_roll_comparison(runs: dict[str, pd.DataFrame], *, ax=None, title: str | None = None) -> Figure:
+    """Roll (deg) of several runs on one axis, e.g. {"open loop": df1, "feedback K=5": df2}."""
+    fig, ax = _fig_ax(ax)
+    for name, df in runs.items():
+        ax.plot(df.index, np.degrees(df["roll"]), label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("roll [deg]")
+    ax.set_title(title or "Roll")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    return fig
+
+
+def plot_study(table: pd.DataFrame, *, x: str, y: str, hue: str | None = None, ax=None,
+               title: str | None = None) -> Figure:
+    """A parameter-study table (one row per case) as lines of ``y`` against ``x``, one per ``hue``."""
+    fig, ax = _fig_ax(ax)
+    groups = table.groupby(hue) if hue else [(None, table)]
+    for key, g in groups:
+        g = g.sort_values(x)
+        ax.plot(g[x], g[y], "o-", label=f"{hue} = {key}" if hue else None)
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.set_title(title or f"{y} against {x}")
+    ax.grid(True, alpha=0.3)
+    if hue:
+        ax.legend()
+    return fig
+
+
+def barge_geometry(*, length: float = 1.0, beam: float = 0.45, depth: float = 0.2) -> np.ndarray:
+    """Corner points (8, 3) of a box barge centred on G in barge axes (m, drawing units)."""
+    L, B, D = length / 2, beam / 2, depth / 2
+    return np.array([[x, y, z] for x in (-L, L) for y in (-B, B) for z in (-D, D)])
+
+
+_EDGES = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+
+
+def _disk(radius: float, n: int = 24) -> np.ndarray:
+    a = np.linspace(0, 2 * np.pi, n)
+    return np.column_stack([radius * np.cos(a), radius * np.sin(a), np.zeros_like(a)])
+
+
+def animate(run: "Run", *, fps: float = 20.0, t_max: float | None = None, html: bool = True,
+            exaggerate: float = 10.0):
+    """3D animation of the barge (box) and the two gyro rotors (disks) from a Run.
+
+    The barge's rotation is drawn ``exaggerate`` times larger than simulated (the thesis case rolls
+    only 1.6°); the gimbal angles are drawn true. Returns ``FuncAnimation.to_jshtml()`` (str, plays in
+    any browser without a widget backend) or the FuncAnimation itself with ``html=False``.
+
+    Parameters
+    ----------
+    fps : float, frames per simulated second
+    t_max : float, s (animate the first t_max seconds)
+    exaggerate : float, - (drawing scale of the barge rotation)
+    """
+    from matplotlib.animation import FuncAnimation
+
+    from mfmlab.frames import exp_so3, log_so3, rot_y
+
+    df = run.df if t_max is None else run.df.loc[: float(t_max)]
+    t = df.index.to_numpy()
+    n_frames = max(2, int(round((t[-1] - t[0]) * fps)) + 1)
+    idx = np.searchsorted(t, np.linspace(t[0], t[-1], n_frames)).clip(0, len(t) - 1)
+    Rs = run.R[: len(df)][idx]
+    phis = df["phi"].to_numpy()[idx]
+    sign2 = run.barge._sign2
+    box = barge_geometry()
+    disk = _disk(0.12)
+    gyro_pos = [np.array([0.0, 0.12, 0.16]), np.array([0.0, -0.12, 0.16])]  # drawing positions
+
+    fig = Figure(figsize=(4.5, 3.6), dpi=72)
+    ax = fig.add_subplot(projection="3d")
+    lines = [ax.plot([], [], [], "k-", lw=1.2)[0] for _ in _EDGES]
+    disks = [ax.plot([], [], [], "-", lw=2.0, color=c)[0] for c in ("tab:orange", "tab:blue")]
+    axles = [ax.plot([], [], [], "-", lw=1.0, color=c)[0] for c in ("tab:orange", "tab:blue")]
+    ax.set_xlim(-0.6, 0.6)
+    ax.set_ylim(-0.6, 0.6)
+    ax.set_zlim(-0.6, 0.6)
+    ax.set_xlabel("e1 (bow)")
+    ax.set_ylabel("e2 (port)")
+    ax.set_zlabel("e3 (up)")
+    title = ax.set_title("")
+
+    def draw(k: int):
+        R = exp_so3(exaggerate * log_so3(Rs[k]))
+        P = box @ R.T
+        for ln, (i, j) in zip(lines, _EDGES):
+            ln.set_data_3d(P[[i, j], 0], P[[i, j], 1], P[[i, j], 2])
+        for g, (pos, sg) in enumerate(zip(gyro_pos, (1.0, sign2))):
+            Rg = R @ rot_y(sg * phis[k])  # gimbal: R^(β/1) = R_y(φ_β) (eq 21)
+            D = (disk @ Rg.T) + R @ pos
+            disks[g].set_data_3d(D[:, 0], D[:, 1], D[:, 2])
+            base = R @ pos
+            top = base + 0.15 * Rg[:, 2]  # rotor spin axis n = R_y(φ) e3
+            axles[g].set_data_3d([base[0], top[0]], [base[1], top[1]], [base[2], top[2]])
+        title.set_text(f"t = {t[idx[k]]:.2f} s   roll = {np.degrees(df['roll'].iloc[idx[k]]):+.2f}° "
+                       f"(drawn ×{exaggerate:g})")
+        return [*lines, *disks, *axles, title]
+
+    anim = FuncAnimation(fig, draw, frames=n_frames, interval=1000.0 / fps, blit=False)
+    if not html:
+        return anim
+    with matplotlib.rc_context({"animation.embed_limit": 40.0}):
+        return anim.to_jshtml(fps=fps, default_mode="loop")
