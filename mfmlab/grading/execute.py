@@ -1,0 +1,214 @@
+"""Executing one submission in its sandboxed kernel with nbclient, whatever the notebook does.
+
+``NotebookRun`` runs the code cells top to bottom like "Run All" with errors allowed, so a broken
+cell costs only what depends on it. A cell over its time limit is interrupted; a kernel that
+dies (``os._exit``, a signal, the CPU limit) or ignores the interrupt is replaced by a fresh one
+that re-runs the cells that had worked, skipping the bad cell, so the answers defined elsewhere
+are still graded. Captured output is capped. Afterwards the kernel stays up for the tests.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import subprocess
+import time
+from typing import Any
+
+import nbformat
+import zmq
+import zmq.asyncio
+from jupyter_client import AsyncKernelManager, BlockingKernelClient
+from jupyter_core.utils import run_sync
+from nbclient import NotebookClient
+from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
+from mfmlab.grading.sandbox import Sandbox
+
+__all__ = ["Event", "NotebookRun", "STATUS_ORDER", "MAX_MESSAGE_BYTES"]
+
+MAX_MESSAGE_BYTES = 64 * 2**20  # one kernel message; a bigger one is dropped by zmq
+TIMEOUT_ENAME = "GraderTimeout"
+MAX_RESTARTS = 3
+#: Submission statuses, worst first (the worst event of a run names its status).
+STATUS_ORDER = ("memory", "killed", "timeout", "error", "ok")
+
+
+@dataclasses.dataclass
+class Event:
+    """Something that went wrong in one cell: ``kind`` is memory / killed / timeout / error."""
+
+    cell: int
+    kind: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"cell {self.cell}: {self.kind}: {self.message}"
+
+
+class CappedClient(NotebookClient):
+    """An nbclient that keeps at most ``output_cap`` bytes of output and discards the rest."""
+
+    def __init__(self, nb: nbformat.NotebookNode, *, output_cap: int, **kw: Any):
+        super().__init__(nb, **kw)
+        self.output_cap, self.output_bytes, self.truncated = output_cap, 0, False
+
+    def output(self, outs, msg, display_id, cell_index):  # noqa: ANN001 - nbclient's signature
+        content = msg.get("content", {})
+        size = len(content.get("text", "")) + sum(len(str(v)) for v in content.get("data", {}).values()) \
+            + sum(len(s) for s in content.get("traceback", []))
+        self.output_bytes += size
+        if self.output_bytes > self.output_cap:
+            if not self.truncated:
+                self.truncated = True
+                outs.append(nbformat.v4.new_output("stream", name="stderr",
+                                                   text="[mfmlab grade: output over the limit was discarded]\n"))
+            return None
+        return super().output(outs, msg, display_id, cell_index)
+
+
+class NotebookRun:
+    """Execute ``nb`` in ``sandbox``'s kernel; keep the kernel for remote test calls.
+
+    Parameters
+    ----------
+    nb : NotebookNode
+        The submission (already copied into the sandbox).
+    sandbox : Sandbox
+        Where and how the kernel runs.
+    """
+
+    def __init__(self, nb: nbformat.NotebookNode, sandbox: Sandbox):
+        self.nb, self.sandbox, self.limits = nb, sandbox, sandbox.limits
+        self.events: dict[int, Event] = {}
+        self.km: AsyncKernelManager | None = None
+        self.client: CappedClient | None = None
+        self.restarts = 0
+        self.output_bytes = 0
+        self.truncated = False
+        self.deadline = 0.0
+
+    # -- kernel life cycle
+    def _start(self) -> None:
+        ctx = zmq.asyncio.Context()
+        ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
+        conn = self.sandbox.dir / "kernel.json"
+        self.km = AsyncKernelManager(kernel_name="mfmlab-sandbox", context=ctx, connection_file=str(conn),
+                                     kernel_spec_manager=self.sandbox.kernel_spec_manager(conn))
+        remaining = lambda cell: int(max(1, min(self.limits.cell_timeout_s, self.deadline - time.monotonic())))  # noqa: E731
+        self.client = CappedClient(
+            self.nb, km=self.km, output_cap=int(self.limits.output_mb * 2**20) - self.output_bytes,
+            timeout_func=remaining, interrupt_on_timeout=True, allow_errors=True, startup_timeout=60,
+            error_on_timeout={"ename": TIMEOUT_ENAME, "evalue": "cell time limit reached", "traceback": []},
+            iopub_timeout=5, shutdown_kernel="immediate")
+        quiet = {} if os.environ.get("MFMLAB_GRADE_DEBUG") else {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        self.client.start_new_kernel(cwd=str(self.sandbox.dir), **quiet)  # kernel's own fds: never captured
+        self.client.start_new_kernel_client()
+
+    def _stop(self) -> None:
+        if self.client is not None:
+            self.output_bytes += self.client.output_bytes
+            self.truncated |= self.client.truncated
+            try:
+                self.client._cleanup_kernel()  # nbclient's own shutdown + channel cleanup
+            except Exception:  # noqa: BLE001 - the kernel may already be gone
+                pass
+        self.sandbox.kill_all()
+        self.client = None
+
+    def alive(self) -> bool:
+        return self.km is not None and bool(run_sync(self.km.is_alive)())
+
+    def _idle_within(self, seconds: float) -> bool:
+        """True when the kernel answers a trivial request within ``seconds`` (after an interrupt)."""
+        kc = self.blocking_client()
+        try:
+            msg_id = kc.execute("", silent=True, store_history=False)
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                try:
+                    msg = kc.get_shell_msg(timeout=max(0.05, end - time.monotonic()))
+                except Exception:  # noqa: BLE001 - queue.Empty
+                    return False
+                if msg.get("parent_header", {}).get("msg_id") == msg_id:
+                    return True
+            return False
+        finally:
+            kc.stop_channels()
+
+    def blocking_client(self) -> BlockingKernelClient:
+        """A new blocking client on the running kernel (messages capped at ``MAX_MESSAGE_BYTES``)."""
+        assert self.km is not None
+        ctx = zmq.Context()
+        ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
+        kc = BlockingKernelClient(context=ctx)
+        kc.load_connection_info(self.km.get_connection_info())
+        kc.start_channels()
+        return kc
+
+    # -- execution
+    def run(self) -> None:
+        """Execute every code cell (see the module docstring); never raises for the notebook's sake."""
+        self.deadline = time.monotonic() + self.limits.timeout_s
+        while True:
+            self._start()
+            broken_at = self._run_cells()
+            if broken_at is None:
+                return
+            self._stop()
+            if self.restarts >= MAX_RESTARTS or time.monotonic() >= self.deadline:
+                self._start()  # an empty kernel, so tests report "not defined" rather than crash
+                return
+            self.restarts += 1
+
+    def _run_cells(self) -> int | None:
+        """Run the cells not yet known to be bad; the index of a cell that broke the kernel, or None."""
+        assert self.client is not None
+        for i, cell in enumerate(self.nb.cells):
+            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck"):
+                continue
+            if time.monotonic() >= self.deadline:
+                self._record(Event(i, "timeout", f"not run: the notebook's {self.limits.timeout_s:g} s budget is used up"))
+                return None
+            try:
+                self.client.execute_cell(cell, i)
+            except DeadKernelError:
+                self._record(Event(i, "killed", "the kernel died while running this cell"), force=True)
+                return i
+            except CellTimeoutError:
+                self._record(Event(i, "timeout", "time limit reached"))
+                self.events[i].kind = "stuck"
+                return i
+            err = next((o for o in cell.get("outputs", []) if o.get("output_type") == "error"), None)
+            if err is None:
+                continue
+            if err.get("ename") == TIMEOUT_ENAME:
+                self._record(Event(i, "timeout", f"interrupted after the {self.limits.cell_timeout_s:g} s cell limit"))
+                if not self._idle_within(5.0):
+                    self.events[i].message += "; it ignored the interrupt, so the kernel was restarted"
+                    self.events[i].kind = "stuck"
+                    return i
+            elif err.get("ename") == "MemoryError":
+                self._record(Event(i, "memory", f"MemoryError (limit {self.limits.memory_mb} MB)"))
+            else:
+                self._record(Event(i, "error", f"{err.get('ename')}: {str(err.get('evalue'))[:300]}"))
+        return None
+
+    def _record(self, event: Event, *, force: bool = False) -> None:
+        if force or event.cell not in self.events:
+            self.events[event.cell] = event
+
+    # -- summary
+    def status(self) -> str:
+        kinds = {("timeout" if e.kind == "stuck" else e.kind) for e in self.events.values()}
+        return next((s for s in STATUS_ORDER if s in kinds), "ok")
+
+    def notes(self) -> list[str]:
+        out = [str(Event(e.cell, "timeout" if e.kind == "stuck" else e.kind, e.message))
+               for _, e in sorted(self.events.items())]
+        if self.truncated or (self.client is not None and self.client.truncated):
+            out.append(f"output over {self.limits.output_mb:g} MB was discarded")
+        return out
+
+    def close(self) -> None:
+        """Shut the kernel down and kill everything the submission started."""
+        self._stop()

@@ -1,0 +1,237 @@
+"""One submission's sandbox: a private copy, its own uid, resource limits, and a jailed kernel.
+
+``Sandbox`` owns everything a submission can touch and everything it can start:
+
+* a folder ``WORKROOT/s<slot>-<random>`` (mode 0700, owned by the submission's uid) holding the
+  copy of the notebook the kernel runs;
+* the kernel, launched through ``python -m mfmlab.grading.jail`` (private mount namespace,
+  limits from ``Limits``, the unprivileged uid ``UID_BASE + slot`` when the grader is root,
+  because root ignores RLIMIT_NPROC and could read and write everything);
+* cleanup: ``kill_all`` signals every process of that uid (so double-forked or re-parented
+  children die too), then the folder is removed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pwd
+import secrets
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Limits", "Sandbox", "UID_BASE", "kill_uid", "uid_processes", "isolation_available"]
+
+UID_BASE = 61000  # first uid used for sandboxed kernels (must not belong to a real account)
+KERNEL_NAME = "mfmlab-sandbox"
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """Resource limits of one submission (all enforced per submission).
+
+    Parameters
+    ----------
+    timeout_s : float, s
+        Wall-clock budget for executing the whole notebook.
+    cell_timeout_s : float, s
+        Wall-clock limit of one cell (a cell over it is interrupted; the rest still run).
+    call_timeout_s : float, s
+        Wall-clock limit of one call of a student's function by a test.
+    memory_mb : int, MB
+        Address-space limit of every kernel process (RLIMIT_AS).
+    cpu_s : int, s
+        CPU-time limit of every kernel process (RLIMIT_CPU); default: ``timeout_s``.
+    nproc : int
+        Processes and threads of the submission's uid (RLIMIT_NPROC).
+    fsize_mb : int, MB
+        Largest file the kernel may write (RLIMIT_FSIZE).
+    output_mb : float, MB
+        Notebook output kept by the grader; the rest is discarded.
+    scratch_mb : int, MB
+        Size of each private tmpfs (``/tmp`` etc.) inside the sandbox.
+    """
+
+    timeout_s: float = 300.0  # s
+    cell_timeout_s: float = 60.0  # s
+    call_timeout_s: float = 30.0  # s
+    memory_mb: int = 4096  # MB
+    cpu_s: int | None = None  # s
+    nproc: int = 64  # processes
+    fsize_mb: int = 64  # MB
+    output_mb: float = 2.0  # MB
+    scratch_mb: int = 64  # MB
+
+    def __post_init__(self) -> None:
+        for field in ("timeout_s", "cell_timeout_s", "call_timeout_s", "memory_mb", "nproc", "fsize_mb",
+                      "output_mb", "scratch_mb"):
+            if getattr(self, field) <= 0:
+                raise ValueError(f"Limits.{field} must be > 0, got {getattr(self, field)}")
+
+    def rlimits(self) -> dict[str, int]:
+        mb = 2**20
+        return {"as": int(self.memory_mb * mb), "cpu": int(self.cpu_s or self.timeout_s),
+                "nproc": int(self.nproc), "fsize": int(self.fsize_mb * mb), "nofile": 256, "core": 0}
+
+
+def isolation_available() -> bool:
+    """True when kernels can run as a separate uid in a private mount namespace (root on Linux)."""
+    return sys.platform.startswith("linux") and os.geteuid() == 0
+
+
+def uid_processes(uid: int) -> list[int]:
+    """Live (non-zombie) process ids owned by real uid ``uid``."""
+    pids = []
+    for entry in os.scandir("/proc"):
+        if not entry.name.isdigit():
+            continue
+        try:
+            status = Path(entry.path, "status").read_text()
+        except OSError:
+            continue
+        fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+        if fields.get("State", "").strip().startswith("Z"):
+            continue
+        if int(fields.get("Uid", "-1").split()[0]) == uid:
+            pids.append(int(entry.name))
+    return pids
+
+
+def kill_uid(uid: int, *, attempts: int = 50) -> bool:
+    """SIGKILL every process of ``uid`` (as that uid: ``kill(-1)``), repeated until none is left.
+
+    Needs root. Returns True when no process of ``uid`` remains.
+    """
+    for _ in range(attempts):
+        if not uid_processes(uid):
+            _reap()
+            return True
+        pid = os.fork()
+        if pid == 0:  # child: become the uid, kill everything it owns, leave
+            try:
+                os.setgid(uid)
+                os.setuid(uid)
+                os.kill(-1, signal.SIGKILL)
+            finally:
+                os._exit(0)
+        os.waitpid(pid, 0)
+        _reap()
+        time.sleep(0.02)
+    return not uid_processes(uid)
+
+
+def _reap() -> None:
+    """Collect exited children re-parented to us (the worker is a child subreaper)."""
+    try:
+        while os.waitpid(-1, os.WNOHANG)[0] > 0:
+            pass
+    except ChildProcessError:
+        pass
+
+
+def _check_free_uid(uid: int) -> None:
+    try:
+        name = pwd.getpwuid(uid).pw_name
+    except KeyError:
+        return
+    raise ValueError(f"sandbox uid {uid} belongs to account {name!r}; choose another --uid-base")
+
+
+class Sandbox:
+    """The private copy, uid and kernel spec of one submission (see the module docstring).
+
+    Parameters
+    ----------
+    workroot : Path
+        The grader's private work folder (root-owned, mode 0711).
+    slot : int
+        Job slot; selects the uid ``uid_base + slot``.
+    limits : Limits
+        Resource limits of the kernel.
+    hide : list of Path
+        Paths the kernel must not see (covered by empty tmpfs in its mount namespace).
+    """
+
+    def __init__(self, workroot: Path, slot: int, limits: Limits, *, hide: list[Path] = (),
+                 uid_base: int = UID_BASE):
+        self.limits = limits
+        self.root_mode = isolation_available()
+        self.uid = uid_base + slot if self.root_mode else None
+        if self.uid is not None:
+            _check_free_uid(self.uid)
+            kill_uid(self.uid)  # leftovers of an earlier, interrupted run
+        self.dir = workroot / f"s{slot}-{secrets.token_hex(4)}"
+        self.dir.mkdir(mode=0o700)
+        self.spec_dir = workroot / f".spec-{self.dir.name}"
+        self.spec_dir.mkdir(mode=0o700)
+        if self.uid is not None:
+            os.chown(self.dir, self.uid, self.uid)
+        self.hide = [str(Path(p).resolve()) for p in hide] + [str(workroot.resolve())]
+        if self.root_mode:
+            self.hide.append(str(Path.home()))
+        self.isolation = "uid+mount-namespace" if self.root_mode else "limits-only"
+
+    # -- files
+    def copy_in(self, notebook: Path) -> Path:
+        """Copy ``notebook`` into the sandbox (owned by the sandbox uid); return the copy's path."""
+        dest = self.dir / notebook.name
+        shutil.copyfile(notebook, dest)
+        if self.uid is not None:
+            os.chown(dest, self.uid, self.uid)
+        return dest
+
+    # -- kernel
+    def env(self) -> dict[str, str]:
+        """The kernel's whole environment (nothing of the grader's leaks in)."""
+        home = str(self.dir)
+        env = {
+            "PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": home, "TMPDIR": home,
+            "LANG": "C.UTF-8", "MPLBACKEND": "Agg", "MPLCONFIGDIR": f"{home}/.mpl",
+            "IPYTHONDIR": f"{home}/.ipython", "JUPYTER_RUNTIME_DIR": f"{home}/.jupyter",
+            "JUPYTER_DATA_DIR": f"{home}/.jupyter", "JUPYTER_CONFIG_DIR": f"{home}/.jupyter",
+            "NUMBA_CACHE_DIR": f"{home}/.numba", "PYTHONDONTWRITEBYTECODE": "1", "PYDEVD_DISABLE_FILE_VALIDATION": "1",
+            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
+        }
+        if os.environ.get("MFMLAB_SHORT"):
+            env["MFMLAB_SHORT"] = os.environ["MFMLAB_SHORT"]
+        return env
+
+    def kernel_spec_manager(self, connection_file: Path) -> Any:
+        """A KernelSpecManager knowing only the jailed kernel for this sandbox."""
+        from jupyter_client.kernelspec import KernelSpecManager
+
+        cfg = {"sandbox": str(self.dir), "uid": self.uid, "gid": self.uid, "hide": self.hide,
+               "limits": self.limits.rlimits(), "env": self.env(), "chown": [str(connection_file)],
+               "isolate": self.root_mode, "scratch_mb": self.limits.scratch_mb, "expose": self.expose()}
+        argv = [sys.executable, "-m", "mfmlab.grading.jail", json.dumps(cfg), "--",
+                sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"]
+        spec = {"argv": argv, "display_name": "mfmlab sandbox", "language": "python",
+                "interrupt_mode": "signal", "metadata": {"debugger": False}}
+        kdir = self.spec_dir / KERNEL_NAME
+        kdir.mkdir(exist_ok=True, mode=0o700)
+        (kdir / "kernel.json").write_text(json.dumps(spec))
+        return KernelSpecManager(kernel_dirs=[str(self.spec_dir)])
+
+    @staticmethod
+    def expose() -> list[str]:
+        """Folders the kernel must be able to read: the Python installation, the venv, mfmlab."""
+        import mfmlab
+
+        paths = {os.path.realpath(sys.base_prefix), os.path.realpath(sys.prefix), os.path.realpath(sys.exec_prefix),
+                 os.path.realpath(Path(mfmlab.__file__).parents[1])}
+        return sorted(paths)
+
+    def kill_all(self) -> None:
+        """Kill every process the submission started (needs the separate uid)."""
+        if self.uid is not None:
+            kill_uid(self.uid)
+
+    def cleanup(self) -> None:
+        """Kill everything, then remove the copy and the kernel spec."""
+        self.kill_all()
+        shutil.rmtree(self.dir, ignore_errors=True)
+        shutil.rmtree(self.spec_dir, ignore_errors=True)
