@@ -43,25 +43,33 @@ RUNS = [  # name, session, kind, heading, lc, H [m], T [s], repeat, status, reas
 ]
 
 
+def populate(conn) -> None:  # noqa: ANN001 (a SQLAlchemy Connection inside a transaction)
+    """Create the v1 tables and rows through ``conn`` (SQLite or PostgreSQL)."""
+    blobs = raw_files()
+    create_schema(conn, version=1, extra_meta={"created_at": STAMP, "created_by": "mfmlab 0.0.1 (schema v1)"})
+    md = metadata_v1()
+    conn.execute(md.tables["sessions"].insert(), [
+        {"id": 1, "date": "2017-04-20", "operator": "Test crew A", "tank": "HVL wave tank", "notes": "decay + RAO", "created_at": STAMP},
+        {"id": 2, "date": "2017-04-21", "operator": "Test crew B", "tank": "HVL wave tank", "notes": "", "created_at": STAMP},
+    ])
+    for rid, (name, sid, kind, heading, lc, h, t, rep, status, reason) in enumerate(RUNS, start=1):
+        sha = hashlib.sha256(blobs[name]).hexdigest()
+        conn.execute(md.tables["raw_files"].insert(), {"sha256": sha, "size_bytes": len(blobs[name]), "stored_at": STAMP})
+        conn.execute(md.tables["runs"].insert(), {
+            "id": rid, "session_id": sid, "kind": kind, "heading": heading, "lc": lc, "wave_height_m": h,
+            "wave_period_s": t, "repeat": rep, "status": status, "reject_reason": reason, "raw_sha256": sha,
+            "sample_rate_hz": 100.0, "original_name": name, "imported_at": STAMP, "notes": ""})
+    if conn.dialect.name == "postgresql":  # explicit ids: move the sequences past them
+        for table in ("sessions", "runs"):
+            conn.execute(text(f"SELECT setval(pg_get_serial_sequence('{table}', 'id'), (SELECT max(id) FROM {table}))"))
+
+
 def build(path: Path = OUT) -> Path:
     """Create the v1 database at ``path`` (replacing it)."""
     path.unlink(missing_ok=True)
     engine = create_engine(f"sqlite:///{path}")
-    blobs = raw_files()
     with engine.begin() as conn:
-        create_schema(conn, version=1, extra_meta={"created_at": STAMP, "created_by": "mfmlab 0.0.1 (schema v1)"})
-        md = metadata_v1()
-        conn.execute(md.tables["sessions"].insert(), [
-            {"id": 1, "date": "2017-04-20", "operator": "Test crew A", "tank": "HVL wave tank", "notes": "decay + RAO", "created_at": STAMP},
-            {"id": 2, "date": "2017-04-21", "operator": "Test crew B", "tank": "HVL wave tank", "notes": "", "created_at": STAMP},
-        ])
-        for rid, (name, sid, kind, heading, lc, h, t, rep, status, reason) in enumerate(RUNS, start=1):
-            sha = hashlib.sha256(blobs[name]).hexdigest()
-            conn.execute(md.tables["raw_files"].insert(), {"sha256": sha, "size_bytes": len(blobs[name]), "stored_at": STAMP})
-            conn.execute(md.tables["runs"].insert(), {
-                "id": rid, "session_id": sid, "kind": kind, "heading": heading, "lc": lc, "wave_height_m": h,
-                "wave_period_s": t, "repeat": rep, "status": status, "reject_reason": reason, "raw_sha256": sha,
-                "sample_rate_hz": 100.0, "original_name": name, "imported_at": STAMP, "notes": ""})
+        populate(conn)
     with engine.connect() as conn:
         conn.exec_driver_sql("PRAGMA journal_mode=DELETE")
         conn.execute(text("VACUUM"))
