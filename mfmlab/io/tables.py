@@ -17,6 +17,7 @@ The data folder is found as ``$MFMLAB_DATA`` when set (the folder that holds ``t
 """
 from __future__ import annotations
 
+import functools
 import io
 import os
 import re
@@ -93,9 +94,22 @@ def _normalise(name: int | str) -> str:
 
 
 def _read_commented_csv(path: Path, *, as_text: bool = False) -> pd.DataFrame:
-    """Read a CSV whose leading ``# key: value`` lines become ``df.attrs`` (all cells as str if ``as_text``)."""
+    """Read a CSV whose leading ``# key: value`` lines become ``df.attrs`` (all cells as str if ``as_text``).
+
+    Parsed files are cached by (path, modification time, size); each call returns a fresh copy.
+    """
     if not path.is_file():
         raise DataDirNotFoundError(f"table file missing: {path}")
+    st = path.stat()
+    df = _parse_cached(str(path), st.st_mtime_ns, st.st_size, as_text)
+    out = df.copy()
+    out.attrs = dict(df.attrs)
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _parse_cached(path_str: str, mtime_ns: int, size: int, as_text: bool) -> pd.DataFrame:
+    path = Path(path_str)
     text = path.read_text(encoding="utf-8")
     attrs: dict[str, str] = {}
     body: list[str] = []
