@@ -13,6 +13,7 @@ it should.
 """
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -82,15 +83,21 @@ def _timed(request):
 
 
 def _report_times() -> None:
+    """Print the times and write them to artifacts/browser/timing.txt (one section per xdist worker of this run)."""
     if not TIMES:
         return
     widget = sum(v for k, v in TIMES.items() if k.startswith(("test_notebook_04", "test_notebook_05")))
     lines = [f"{k:<60s} {v:7.1f} s" for k, v in TIMES.items()]
     lines.append(f"{'notebooks 04-05 (budget 120 s)':<60s} {widget:7.1f} s")
     lines.append(f"{'whole browser module (budget 180 s)':<60s} {sum(TIMES.values()):7.1f} s")
+    run = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
+    head = f"# run {run} worker {os.environ.get('PYTEST_XDIST_WORKER', 'main')} {time.strftime('%Y-%m-%d %H:%M:%S')}"
     SHOTS.mkdir(parents=True, exist_ok=True)
-    (SHOTS / "timing.txt").write_text("\n".join(lines) + "\n")
-    print("\nbrowser timing (artifacts/browser/timing.txt):\n" + "\n".join(lines))
+    path = SHOTS / "timing.txt"
+    same_run = path.is_file() and path.read_text().startswith(f"# run {run} ")
+    with open(path, "a" if same_run else "w") as f:  # workers of one run add their sections; a new run starts over
+        f.write(head + "\n" + "\n".join(lines) + "\n")
+    print(f"\nbrowser timing ({head[2:]}; artifacts/browser/timing.txt):\n" + "\n".join(lines))
 
 
 def _open_and_run(lab, path: str) -> dict:
@@ -182,15 +189,19 @@ def test_probe_animation_renders_and_plays(lab):
 
 
 def test_probe_breakage_is_detected(lab):
-    """A widget whose front-end module is missing and a cell that raises are both reported: the checks that the
-    course notebooks must pass are able to fail."""
+    """Each detector fires on the notebook broken on purpose, so a clean report on a course notebook means
+    something: the error cell, the ipywidgets error widget of a missing front-end module, the widget output that
+    was not drawn, "Error displaying widget: model not found" of a view without a model (or its "Loading widget..." placeholder
+    still there after the grace time), and the console error."""
     _open_and_run(lab, lab.probe_paths["broken"])
-    errors = lab.error_outputs()
-    assert any("ValueError: probe: this cell fails on purpose" in e for e in errors), errors
-    failures = lab.render_failures()
-    assert failures, "a widget with no front-end module was not reported"
-    assert any("Failed to load model class" in f or "error widget" in f for f in failures), failures
+    errors, failures, console = lab.error_outputs(), lab.render_failures(), lab.console.errors()
     lab.shot("probe-broken")
+    assert errors == ["cell 2: ValueError: probe: this cell fails on purpose"], errors
+    assert "1 ipywidgets error widget(s) shown" in failures, failures
+    assert any(f.startswith("2 widget outputs in the notebook but only 0 drawn") for f in failures), failures
+    assert any(f.startswith(("output 1: 'Error displaying widget': Error displaying widget: model not found",
+                             "output 1: widget stuck at 'Loading widget...'")) for f in failures), failures
+    assert any("mfmlab-no-such-extension" in c for c in console), console
     lab.save_and_close()
 
 

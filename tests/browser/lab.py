@@ -28,6 +28,10 @@ RENDER_FAILURES = (
     "Traceback (most recent call last)",  # a Python traceback printed to a stream (e.g. by a widget callback)
 )
 
+# ipywidgets' placeholder while a view waits for its model; still there after LOADING_GRACE means it never came.
+LOADING = "Loading widget..."
+LOADING_GRACE = 5.0  # s
+
 # Console messages of type "error" that are harmless and documented; everything else fails the test. Each entry is
 # matched against "console.error: <text> [<source url>]".
 CONSOLE_ALLOW = (
@@ -202,8 +206,15 @@ class LabPage:
         """Outputs showing a rendering failure, and widget outputs that were not drawn as widgets."""
         problems = []
         outputs = self.page.locator(".jp-Notebook .jp-OutputArea-output")
-        texts = outputs.all_inner_texts()
+        deadline = time.monotonic() + LOADING_GRACE
+        while True:  # a widget may still be loading a moment after the kernel went idle
+            texts = outputs.all_inner_texts()
+            if time.monotonic() > deadline or not any(t.strip() == LOADING for t in texts):
+                break
+            time.sleep(0.25)
         for i, text in enumerate(texts):
+            if text.strip() == LOADING:
+                problems.append(f"output {i}: widget stuck at {LOADING!r} for {LOADING_GRACE:.0f} s (no model?)")
             for marker in RENDER_FAILURES:
                 if marker in text:
                     problems.append(f"output {i}: {marker!r}: {text.strip()[:200]}")

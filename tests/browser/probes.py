@@ -3,7 +3,8 @@
 ``widget``    a FloatSlider "Rotor speed [rad/s]" (``continuous_update=False``) in an ``mfmlab-controls`` box that
               redraws an ``ipywidgets.Image`` of class ``mfmlab-figure`` (320 x 240 px: 4 x 3 in at 80 dpi).
 ``animation`` a 3D ``FuncAnimation.to_jshtml()`` of 8 frames (180 x 180 px: 3 x 3 in at 60 dpi).
-``broken``    a widget whose front-end module does not exist, then a cell that raises: every detector must fire.
+``broken``    a widget whose front-end module does not exist, a widget view without a model, then a cell that
+              raises: every detector must fire.
 """
 from __future__ import annotations
 
@@ -86,12 +87,20 @@ class Missing(widgets.DOMWidget):
 Missing()
 '''
 
+ORPHAN_VIEW = '''\
+from IPython.display import display
+
+# A widget view whose model the kernel never created: "Loading widget...", then "Error displaying widget: model not found".
+display({"application/vnd.jupyter.widget-view+json": {"model_id": "0" * 32, "version_major": 2, "version_minor": 0},
+         "text/plain": "orphan widget view"}, raw=True)
+'''
+
 BROKEN_CELL = 'raise ValueError("probe: this cell fails on purpose")\n'
 
 PROBES: dict[str, list[str]] = {
     "widget": [WIDGET],
     "animation": [ANIMATION],
-    "broken": [BROKEN_WIDGET, BROKEN_CELL],
+    "broken": [BROKEN_WIDGET, ORPHAN_VIEW, BROKEN_CELL],
 }
 
 
