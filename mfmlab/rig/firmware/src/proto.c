@@ -119,7 +119,6 @@ static void dispatch(char *payload)
         return;
     }
 
-    rig_touch();
     if (!strcmp(cmd, "PING")) {
         snprintf(out, sizeof out, "OK %s PONG", seq);
     } else if (!strcmp(cmd, "INFO")) {
@@ -139,7 +138,7 @@ static void dispatch(char *payload)
     } else if (!strcmp(cmd, "RUN")) {
         if (arg != 1 && arg != 2) { error(seq, E_RANGE, "program must be 1 or 2"); return; }
         rig_run((uint8_t)arg);
-        snprintf(out, sizeof out, "OK %s RUN %ld", seq, (long)arg);
+        snprintf(out, sizeof out, "OK %s RUN %ld T=%lu", seq, (long)arg, (unsigned long)clock_ms());
     } else if (!strcmp(cmd, "SERVO")) {
         if (arg < -SERVO_LIMIT_MRAD || arg > SERVO_LIMIT_MRAD) {
             error(seq, E_RANGE, "angle must be -2700..2700 mrad");
@@ -152,6 +151,7 @@ static void dispatch(char *payload)
         send(out);
         rig_hang();
     }
+    rig_touch();                                        /* only a request answered OK feeds the host watchdog */
     send(out);
 }
 
