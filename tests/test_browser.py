@@ -112,6 +112,25 @@ def _course_path(nn: str) -> Path | None:
     return found[0] if found else None
 
 
+# -- why the browser tests would skip (no browser needed) -----------------------------------------------------------
+def test_skip_reason_names_missing_chromium(monkeypatch, tmp_path):
+    """Without Chromium at the expected path the skip reason names the path and how it gets installed."""
+    missing = tmp_path / "no-chromium"
+    monkeypatch.setenv("MFMLAB_CHROMIUM", str(missing))
+    reason = why_unavailable()
+    if reason and reason.startswith("the playwright Python package"):
+        pytest.skip(reason)  # checked before Chromium; its own test below covers this case
+    assert reason is not None and f"not installed at {missing}" in reason and "never download" in reason, reason
+
+
+def test_skip_reason_names_missing_playwright(monkeypatch):
+    """Without the playwright package the skip reason says so and where it is pinned."""
+    monkeypatch.setitem(sys.modules, "playwright.sync_api", None)  # makes the import raise ImportError
+    reason = why_unavailable()
+    assert reason is not None and reason.startswith("the playwright Python package is not importable"), reason
+    assert "environment.txt" in reason
+
+
 # -- the environment ----------------------------------------------------------------------------------------------
 def test_lab_has_widget_extensions_and_course_kernel(lab):
     """JupyterLab from .venv lists the ipywidgets 8 front end (jupyterlab_widgets) and ipympl, enabled and OK, and

@@ -36,8 +36,9 @@ def why_unavailable() -> str | None:
         return (f"the playwright Python package is not importable ({exc}); "
                 "install environment.txt into .venv (it pins playwright)")
     if chromium_path() is None:
+        where = os.environ.get("MFMLAB_CHROMIUM", CHROMIUM)
         how = "apt-get is available" if shutil.which("apt-get") else "apt-get is not available on this machine"
-        return (f"Debian's Chromium is not installed at {CHROMIUM} (tools/system-deps.sh installs the `chromium` "
+        return (f"Debian's Chromium is not installed at {where} (tools/system-deps.sh installs the `chromium` "
                 f"package when it can: {how}; see /tmp/mfmlab-apt.log); the browser tests never download a browser")
     return None
 
