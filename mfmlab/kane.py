@@ -66,12 +66,16 @@ def kane_model(tree: BodyTree) -> KaneModel:
     root = tree.root
     A = me.ReferenceFrame("A_" + root)
     A.orient_body_fixed(N, (ang[2], ang[1], ang[0]), "ZYX")  # R = Rz(yaw) Ry(pitch) Rx(roll)
+    A.set_ang_vel(N, u[3] * A.x + u[4] * A.y + u[5] * A.z)  # the speeds are the body rates
     P = O.locatenew("P_" + root, x[0] * N.x + x[1] * N.y + x[2] * N.z)
     P.set_vel(N, u[0] * N.x + u[1] * N.y + u[2] * N.z)
     frames[root], points[root] = A, P
-    w_root = A.ang_vel_in(N)
+    r, pch = ang[0], ang[1]
     kd = [x[i].diff(t) - u[i] for i in range(3)]
-    kd += [w_root.dot(v) - u[3 + i] for i, v in enumerate((A.x, A.y, A.z))]
+    # ZYX Tait-Bryan kinematics: Euler rates from body rates (textbook closed form)
+    kd += [ang[0].diff(t) - (u[3] + sp.tan(pch) * (sp.sin(r) * u[4] + sp.cos(r) * u[5])),
+           ang[1].diff(t) - (sp.cos(r) * u[4] - sp.sin(r) * u[5]),
+           ang[2].diff(t) - (sp.sin(r) * u[4] + sp.cos(r) * u[5]) / sp.cos(pch)]
     kd += [th[i].diff(t) - u[6 + i] for i in range(nj)]
 
     def build(name):
@@ -84,6 +88,7 @@ def kane_model(tree: BodyTree) -> KaneModel:
         axis = (Fp.x, Fp.y, Fp.z)[jt.axis - 1]
         Fc = me.ReferenceFrame("F_" + name)
         Fc.orient_axis(Fp, axis, th[jidx[name]])
+        Fc.set_ang_vel(Fp, u[6 + jidx[name]] * axis)
         h = jt.offset
         Pc = Pp.locatenew("P_" + name, h[0] * Fp.x + h[1] * Fp.y + h[2] * Fp.z)
         Pc.v2pt_theory(Pp, N, Fp)
