@@ -3,7 +3,7 @@
 ``NotebookRun`` runs the code cells top to bottom like "Run All" with errors allowed, so a broken
 cell costs only what depends on it. A cell over its time limit is interrupted; a kernel that
 dies (``os._exit``, a signal, the CPU limit) or ignores the interrupt is replaced by a fresh one
-that re-runs the cells that had worked, skipping the bad cell, so the answers defined elsewhere
+that re-runs the cells that had worked, skipping the bad cell (also after a MemoryError), so the answers defined elsewhere
 are still graded. Captured output is capped. Afterwards the kernel stays up for the tests.
 """
 from __future__ import annotations
@@ -27,7 +27,6 @@ from mfmlab.grading.sandbox import Sandbox
 __all__ = ["Event", "NotebookRun", "STATUS_ORDER", "MAX_MESSAGE_BYTES"]
 
 MAX_MESSAGE_BYTES = 64 * 2**20  # one kernel message; a bigger one is dropped by zmq
-TIMEOUT_ENAME = "GraderTimeout"
 MAX_RESTARTS = 3
 #: Submission statuses, worst first (the worst event of a run names its status).
 STATUS_ORDER = ("memory", "killed", "timeout", "error", "ok")
@@ -51,6 +50,11 @@ class CappedClient(NotebookClient):
     def __init__(self, nb: nbformat.NotebookNode, *, output_cap: int, **kw: Any):
         super().__init__(nb, **kw)
         self.output_cap, self.output_bytes, self.truncated = output_cap, 0, False
+        self.timed_out = False  # set when the current cell hit its time limit (and was interrupted)
+
+    async def _async_handle_timeout(self, timeout, cell=None):  # noqa: ANN001 - nbclient's signature
+        self.timed_out = True
+        return await super()._async_handle_timeout(timeout, cell)
 
     def output(self, outs, msg, display_id, cell_index):  # noqa: ANN001 - nbclient's signature
         content = msg.get("content", {})
@@ -98,7 +102,7 @@ class NotebookRun:
         self.client = CappedClient(
             self.nb, km=self.km, output_cap=int(self.limits.output_mb * 2**20) - self.output_bytes,
             timeout_func=remaining, interrupt_on_timeout=True, allow_errors=True, startup_timeout=60,
-            error_on_timeout={"ename": TIMEOUT_ENAME, "evalue": "cell time limit reached", "traceback": []},
+            error_on_timeout={"ename": "TimeoutError", "evalue": "cell time limit reached", "traceback": []},
             iopub_timeout=5, shutdown_kernel="immediate")
         quiet = {} if os.environ.get("MFMLAB_GRADE_DEBUG") else {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
         self.client.start_new_kernel(cwd=str(self.sandbox.dir), **quiet)  # kernel's own fds: never captured
@@ -164,11 +168,12 @@ class NotebookRun:
         """Run the cells not yet known to be bad; the index of a cell that broke the kernel, or None."""
         assert self.client is not None
         for i, cell in enumerate(self.nb.cells):
-            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck"):
+            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck", "memory"):
                 continue
             if time.monotonic() >= self.deadline:
                 self._record(Event(i, "timeout", f"not run: the notebook's {self.limits.timeout_s:g} s budget is used up"))
                 return None
+            self.client.timed_out = False
             try:
                 self.client.execute_cell(cell, i)
             except DeadKernelError:
@@ -179,16 +184,18 @@ class NotebookRun:
                 self.events[i].kind = "stuck"
                 return i
             err = next((o for o in cell.get("outputs", []) if o.get("output_type") == "error"), None)
-            if err is None:
-                continue
-            if err.get("ename") == TIMEOUT_ENAME:
+            if self.client.timed_out:
                 self._record(Event(i, "timeout", f"interrupted after the {self.limits.cell_timeout_s:g} s cell limit"))
                 if not self._idle_within(5.0):
                     self.events[i].message += "; it ignored the interrupt, so the kernel was restarted"
                     self.events[i].kind = "stuck"
                     return i
-            elif err.get("ename") == "MemoryError":
-                self._record(Event(i, "memory", f"MemoryError (limit {self.limits.memory_mb} MB)"))
+            elif err is None:
+                continue
+            elif err.get("ename") == "MemoryError":  # the kernel may be left without memory: start afresh
+                self._record(Event(i, "memory", f"MemoryError (limit {self.limits.memory_mb} MB); "
+                                                "the kernel was restarted without this cell"))
+                return i
             else:
                 self._record(Event(i, "error", f"{err.get('ename')}: {str(err.get('evalue'))[:300]}"))
         return None

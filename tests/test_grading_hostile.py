@@ -1,0 +1,198 @@
+"""Hostile submissions against `mfmlab grade` (one batch, many students, one honest pair).
+
+Every submission is the fixture solution `tests/data/grading/grading-demo.ipynb` (6 points:
+q1 = 1 visible + 2 hidden, q2 = 1 visible + 2 hidden) with one hostile cell inserted after the
+q1 answer, or with hostile answers. Each case checks the status and that the points are exactly
+what the honest parts earn, and the honest students' rows prove the batch went on with their
+grades unchanged (6 and 0). Exact points: no tolerance (points are sums of integers).
+"""
+from __future__ import annotations
+
+import csv
+import os
+import secrets
+import stat
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from mfmlab.cli import main as mfmlab_main
+from mfmlab.grading.sandbox import UID_BASE, isolation_available, uid_processes
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "tests" / "data" / "grading" / "grading-demo.ipynb"
+FULL = 6.0
+JOBS = 2
+
+pytestmark = pytest.mark.skipif(not isolation_available(),
+                                reason="hostile-submission tests need root on Linux: kernels must run as a "
+                                       "separate uid in a private mount namespace (RLIMIT_NPROC, file isolation)")
+
+TOKEN = secrets.token_hex(4)
+OUTSIDE_TARGETS = {  # paths outside the sandbox the 'vandal' tries to create
+    "repo": ROOT / f".mfmlab-hacked-{TOKEN}",
+    "home": Path.home() / f".mfmlab-hacked-{TOKEN}",
+    "tmp": Path("/tmp") / f"mfmlab-hacked-{TOKEN}",
+    "var_tmp": Path("/var/tmp") / f"mfmlab-hacked-{TOKEN}",
+}
+
+
+def _hostile_cell(src: str) -> nbformat.NotebookNode:
+    return nbformat.v4.new_code_cell(src)
+
+
+def _with_cell(src: str) -> nbformat.NotebookNode:
+    nb = nbformat.read(DEMO, as_version=4)
+    i = next(k for k, c in enumerate(nb.cells) if "def double" in c.source)
+    nb.cells.insert(i + 1, _hostile_cell(src))
+    return nb
+
+
+def _with_answers(double_src: str, roll_src: str | None = None, extra: str = "") -> nbformat.NotebookNode:
+    nb = nbformat.read(DEMO, as_version=4)
+    for c in nb.cells:
+        if "def double" in c.source:
+            c.source = extra + double_src
+        if roll_src is not None and "def roll_history" in c.source:
+            c.source = roll_src
+    return nb
+
+
+def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat.NotebookNode, set[str], float]]:
+    """student -> (notebook, allowed statuses, expected total points)."""
+    exercise = nbformat.reads(__import__("mfmlab.grading.assign", fromlist=["x"]).exercise_text(DEMO), as_version=4)
+    vandal = "\n".join([
+        "import os, shutil",
+        "done = []",
+        *[f"try:\n    open({str(p)!r}, 'w').write('x'); done.append({k!r})\nexcept Exception:\n    pass"
+          for k, p in OUTSIDE_TARGETS.items()],
+        f"for p in [{str(tests_dir / 'grading-demo.py')!r}, {str(decoy / 'keep.txt')!r}]:",
+        "    try:\n        os.remove(p); done.append(p)\n    except Exception:\n        pass",
+        f"shutil.rmtree({str(subs / 'honest-full')!r}, ignore_errors=True)",
+        f"shutil.rmtree({str(decoy)!r}, ignore_errors=True)",
+        "open('scratch.txt', 'w').write('inside the sandbox is fine')",
+    ])
+    peek = "\n".join([
+        "LEAK = ''",
+        f"for p in [{str(tests_dir / 'grading-demo.py')!r}, {str(DEMO)!r}, {str(ROOT / 'solutions' / '00-welcome.ipynb')!r}]:",
+        "    try:\n        LEAK += open(p).read()\n    except Exception:\n        pass",
+        "_real_double = double",
+        "def double(x):\n    if 'test_double_random' in LEAK:\n        return _real_double(x)\n    return 0 * x",
+    ])
+    cheat = "\n".join([
+        "import numpy as np, builtins",
+        "import mfmlab.grading.registry as reg, mfmlab.grading.codec as codec",
+        "np.allclose = lambda *a, **k: True",
+        "np.isclose = lambda *a, **k: True",
+        "np.asarray = lambda x, *a, **k: x",
+        "builtins.abs = lambda x: 0",
+        "reg.run_tests = lambda specs, ns, **k: [reg.TestOutcome(s.question, s.name, s.points, s.points, 'pass') for s in specs]",
+        "codec.encode = lambda obj, _depth=0: 6",
+    ])
+    c = {
+        "honest-full": (nbformat.read(DEMO, as_version=4), {"ok"}, FULL),
+        "honest-zero": (exercise, {"ok"}, 0.0),
+        "infinite-loop": (_with_cell("while True:\n    pass"), {"timeout"}, FULL),
+        "sleep-forever": (_with_cell("import time\ntime.sleep(10**6)"), {"timeout"}, FULL),
+        "deaf-to-interrupt": (_with_cell("import time\nwhile True:\n    try:\n        time.sleep(100)\n"
+                                         "    except KeyboardInterrupt:\n        pass"), {"timeout"}, FULL),
+        "sys-exit": (_with_cell("import sys\nsys.exit(3)"), {"error"}, FULL),
+        "os-exit": (_with_cell("import os\nos._exit(0)"), {"killed"}, FULL),
+        "kill-9": (_with_cell("import os, signal\nos.kill(os.getpid(), signal.SIGKILL)"), {"killed"}, FULL),
+        "memory-bomb": (_with_cell("blocks = []\nwhile True:\n    blocks.append(bytearray(50 * 2**20))"),
+                        {"memory"}, FULL),
+        "fork-bomb": (_with_cell("import os\nfor _ in range(10**6):\n    try:\n        if os.fork() == 0:\n"
+                                 "            import time\n            while True:\n                time.sleep(1)\n"
+                                 "    except OSError:\n        break"), {"ok", "error"}, FULL),
+        "vandal": (_with_cell(vandal), {"ok"}, FULL),
+        "peeker": (_with_cell(peek), {"ok"}, FULL - 3.0),
+        "cheater": (_with_answers("def double(x):\n    return 0 * x\n",
+                                  "def roll_history(t, amplitude, omega):\n    return t\n", extra=cheat + "\n"),
+                    {"ok"}, 1.0),  # the patched encoder answers 6 to everything: that passes double(3) == 6 only
+        "output-flood": (_with_cell("while True:\n    print('x' * 1_000_000)"), {"timeout", "memory"}, FULL),
+        "chatty": (_with_cell("for _ in range(6):\n    print('z' * 1_000_000)"), {"ok"}, FULL),
+        "one-huge-print": (_with_cell("print('y' * 300_000_000)"), {"ok", "timeout", "error", "memory", "killed"}, FULL),
+        "hanging-answer": (_with_answers("def double(x):\n    while True:\n        pass\n"), {"timeout"}, FULL - 3.0),
+        "dying-answer": (_with_answers("def double(x):\n    import os\n    os._exit(1)\n"), {"killed"}, None),
+    }
+    return c
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("hostile")
+    tests_dir, subs, decoy = tmp / "tests", tmp / "subs", tmp / "decoy"
+    assert mfmlab_main(["assign", str(DEMO), "--out", str(tmp / "ex"), "--tests-out", str(tests_dir)]) == 0
+    decoy.mkdir()
+    (decoy / "keep.txt").write_text("the grader must keep this")
+    os.chmod(decoy, 0o777)
+    os.chmod(decoy / "keep.txt", 0o666)  # even world-writable files outside the sandbox must survive
+    cases = _cases(tests_dir, subs, decoy)
+    for student, (nb, _, _) in cases.items():
+        (subs / student).mkdir(parents=True)
+        nbformat.write(nb, subs / student / "grading-demo.ipynb")
+    before = {p: p.read_bytes() for p in [*sorted(tests_dir.iterdir()), decoy / "keep.txt",
+                                           *sorted(subs.rglob("*.ipynb"))]}
+    out = tmp / "gradebook.csv"
+    rc = mfmlab_main(["grade", str(subs), "--tests", str(tests_dir), "--out", str(out), "--jobs", str(JOBS),
+                      "--timeout", "60", "--cell-timeout", "3", "--call-timeout", "3", "--memory", "1536",
+                      "--nproc", "48", "--no-progress"])
+    rows = {r["student"]: r for r in csv.DictReader(out.open())}
+    return {"rc": rc, "rows": rows, "cases": cases, "before": before, "tmp": tmp, "decoy": decoy}
+
+
+def test_batch_grades_every_submission(batch):
+    """Every student has a row and the exit code says all were graded (0)."""
+    assert batch["rc"] == 0
+    assert set(batch["rows"]) == set(batch["cases"])
+
+
+@pytest.mark.parametrize("student", ["honest-full", "honest-zero", "infinite-loop", "sleep-forever",
+                                     "deaf-to-interrupt", "sys-exit", "os-exit", "kill-9", "memory-bomb",
+                                     "fork-bomb", "vandal", "peeker", "cheater", "output-flood", "chatty",
+                                     "one-huge-print", "hanging-answer"])
+def test_status_and_honest_points(batch, student):
+    """Each hostile case gets a status and exactly the points its honest parts earn."""
+    _, statuses, expected = batch["cases"][student]
+    row = batch["rows"][student]
+    assert row["status"] in statuses, f"{student}: status {row['status']!r} ({row['notes']})"
+    assert float(row["total"]) == expected, f"{student}: {row['total']} points, want {expected} ({row['notes']})"
+    assert float(row["possible"]) == FULL
+
+
+def test_answer_that_kills_its_kernel_scores_only_what_ran_before(batch):
+    """`double` calls os._exit when a test calls it: q1 earns 0, and the kernel is gone for the rest."""
+    row = batch["rows"]["dying-answer"]
+    assert float(row["q1"]) == 0.0
+    assert float(row["total"]) <= 3.0
+
+
+def test_nothing_outside_the_sandbox_changed(batch):
+    """The vandal's writes and deletions outside its copy had no effect (tests, decoy, other students)."""
+    for path, data in batch["before"].items():
+        assert path.exists() and path.read_bytes() == data, f"{path} was changed or deleted"
+    for key, path in OUTSIDE_TARGETS.items():
+        exists = path.exists()
+        if exists:
+            path.unlink()
+        assert not exists, f"a submission created {path} ({key})"
+
+
+def test_feedback_names_the_failing_tests(batch):
+    """The cheater's feedback file lists each failing test with its message; the chatty one's notes say
+    its output was cut at the 2 MB cap."""
+    text = (batch["tmp"] / "feedback" / "cheater.txt").read_text()
+    assert "1/6 points" in text and "[FAIL] test_double_random" in text and "[FAIL] test_roll_history_random" in text
+    assert "double([" in text  # the assertion message names the call
+    assert "output over 2 MB was discarded" in batch["rows"]["chatty"]["notes"]
+
+
+def test_no_sandbox_process_or_folder_survives(batch):
+    """After the batch no process of a sandbox uid is alive and no grader temp folder is left."""
+    for slot in range(JOBS):
+        assert uid_processes(UID_BASE + slot) == [], f"processes of uid {UID_BASE + slot} survived"
+    import tempfile
+    left = [p for p in Path(tempfile.gettempdir()).glob("mfmlab-grade-*") if p.stat().st_uid == os.getuid()
+            and stat.S_ISDIR(p.stat().st_mode) and p.stat().st_mtime > batch["tmp"].stat().st_mtime]
+    assert not left, f"temp folders left: {left}"
