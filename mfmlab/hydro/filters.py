@@ -1,0 +1,98 @@
+"""Cleaning tank records: zero-phase Butterworth filtering and despiking.
+
+The thesis cleans its raw QTM data with a standard-deviation rule (Appendix B.2) and a fourth-order
+Butterworth filter (section 9.1.2). Here both are explicit steps that return new Series and say
+what they changed: :func:`despike` replaces isolated outliers (a robust standard-deviation rule on
+the residual from a local cubic) by NaN and reports their times; filling is then
+:func:`mfmlab.io.qtm.fill_gaps`; :func:`lowpass` filters forward and backward (``filtfilt``), so
+the phase of the motion is not shifted (important for RAO phases).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+__all__ = ["lowpass", "despike", "sampling_frequency"]
+
+
+def sampling_frequency(x: pd.Series | pd.DataFrame) -> float:
+    """Sampling frequency in Hz of a record indexed by time ``t`` in s (1 / median step)."""
+    t = np.asarray(x.index, dtype=float)
+    if len(t) < 2:
+        raise ValueError("record too short: fewer than 2 samples, no sampling frequency")
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0:
+        raise ValueError("time index must increase (t in s)")
+    return 1.0 / dt
+
+
+def lowpass(x: pd.Series, *, cutoff_hz: float, order: int = 4) -> pd.Series:
+    """Zero-phase Butterworth low-pass (scipy ``butter`` + ``sosfiltfilt``), thesis section 9.1.2.
+
+    Parameters
+    ----------
+    x : pandas.Series
+        Record indexed by ``t`` in s, evenly sampled, without NaN (fill gaps first).
+    cutoff_hz : float, Hz
+        −3 dB frequency of one pass (the forward–backward pair is −6 dB there).
+    order : int
+        Filter order of one pass (the thesis uses 4).
+
+    Returns
+    -------
+    pandas.Series
+        Filtered copy, same index and name.
+    """
+    fs = sampling_frequency(x)
+    if not 0 < cutoff_hz < fs / 2:
+        raise ValueError(f"lowpass: cutoff_hz must be between 0 and the Nyquist frequency {fs / 2:g} Hz, got {cutoff_hz}")
+    y = x.to_numpy(dtype=float)
+    if np.isnan(y).any():
+        raise ValueError(f"lowpass: {x.name!r} holds {int(np.isnan(y).sum())} NaN samples; "
+                         "fill them first (mfmlab.io.qtm.fill_gaps)")
+    sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+    padlen = min(3 * (2 * len(sos) + 1), len(y) - 1)
+    return pd.Series(signal.sosfiltfilt(sos, y, padlen=padlen), index=x.index, name=x.name)
+
+
+def despike(x: pd.Series, *, threshold: float = 8.0) -> tuple[pd.Series, pd.Index]:
+    """Replace isolated single-sample outliers (QTM mislabelled frames) by NaN.
+
+    Each sample is predicted from its four neighbours by the cubic through them,
+    x̂_i = (−x_{i−2} + 4x_{i−1} + 4x_{i+1} − x_{i+2}) / 6, which is exact for any cubic, so smooth
+    motion leaves a residual of order h⁴ times the fourth derivative (negligible at tank sampling
+    rates). A sample is a spike when its residual is the largest within ±2 samples and exceeds
+    ``threshold`` robust standard deviations (1.4826 × median absolute residual) of the record.
+
+    Parameters
+    ----------
+    x : pandas.Series
+        Record indexed by ``t`` in s (NaN allowed; they stay NaN and are not tested).
+    threshold : float
+        Spike threshold in robust standard deviations of the residual.
+
+    Returns
+    -------
+    (pandas.Series, pandas.Index)
+        The copy with spikes set to NaN, and the times (s) of the samples removed.
+    """
+    y = x.to_numpy(dtype=float)
+    n = len(y)
+    if n < 5:
+        return x.copy(), x.index[:0]
+    r = np.full(n, np.nan)
+    r[2:-2] = y[2:-2] - (-y[:-4] + 4 * y[1:-3] + 4 * y[3:-1] - y[4:]) / 6.0  # x_i − x̂_i
+    a = np.abs(r)
+    scale = 1.4826 * float(np.nanmedian(a)) if np.isfinite(a).any() else 0.0
+    if not scale > 0:
+        return x.copy(), x.index[:0]
+    big = np.nan_to_num(a, nan=0.0)
+    local_max = np.ones(n, dtype=bool)
+    for k in (1, 2):
+        local_max[k:] &= big[k:] >= big[:-k]
+        local_max[:-k] &= big[:-k] >= big[k:]
+    spike = local_max & (big > threshold * scale)
+    out = x.copy()
+    out[spike] = np.nan
+    return out, x.index[spike]
