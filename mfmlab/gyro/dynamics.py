@@ -263,14 +263,15 @@ def _row_times_exp(r0, r1, r2, t0, t1, t2):
 
 @numba.njit(cache=True)
 def _dexpinv(th0, th1, th2, w0, w1, w2):
-    # θ̇ = dexp⁻¹_θ(ω) ≈ ω − ½ θ×ω + (1/12) θ×(θ×ω), enough for 4th order (Munthe-Kaas 1998)
+    # R = R_n exp(θ̂), Ṙ = R ω̂ (body-frame ω, right trivialisation) ⇒ θ̇ = dexp⁻¹_{−θ}(ω)
+    #   ≈ ω + ½ θ×ω + (1/12) θ×(θ×ω), enough for 4th order (Munthe-Kaas 1998)
     c0 = th1 * w2 - th2 * w1
     c1 = th2 * w0 - th0 * w2
     c2 = th0 * w1 - th1 * w0
     d0 = th1 * c2 - th2 * c1
     d1 = th2 * c0 - th0 * c2
     d2 = th0 * c1 - th1 * c0
-    return w0 - 0.5 * c0 + d0 / 12.0, w1 - 0.5 * c1 + d1 / 12.0, w2 - 0.5 * c2 + d2 / 12.0
+    return w0 + 0.5 * c0 + d0 / 12.0, w1 + 0.5 * c1 + d1 / 12.0, w2 + 0.5 * c2 + d2 / 12.0
 
 
 @numba.njit(cache=True)
@@ -293,7 +294,7 @@ def _status(w0, w1, w2, phi, dphi, wmax):
 def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp, waves, rot_mode, wmax):
     """Fixed-step RK4 + exp-map integration; returns (t, ω, R, φ, φ̇, status, fail_time).
 
-    RK4 on (ω, φ, φ̇) and on the rotation vector θ of the step (RKMK4: θ̇ = dexp⁻¹_θ ω, θ(t_n) = 0),
+    RK4 on (ω, φ, φ̇) and on the rotation vector θ of the step (RKMK4: θ̇ = dexp⁻¹_{−θ} ω, θ(t_n) = 0),
     then R_{n+1} = R_n exp(θ̂) (eq 104 generalised; exp by the corrected eq 105, frames.exp_so3_jit).
     ``rot_mode = 1``: eq 104 as printed, θ = Δt (ω_n + ω_{n+1})/2. Output every ``every`` steps
     (first row = initial state). ``status`` 0 = ok, 1–3 = |ω_i| > wmax or not finite, 4/5 =
@@ -324,8 +325,12 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
     j = 1
     h2 = 0.5 * dt
     th = np.empty(3)
+    # a piecewise law's rate switch on a step boundary belongs to the next step: evaluate the last
+    # stage just before it (left limit), so steps aligned with the switches stay 4th-order accurate
+    eps4 = 1e-9 * dt if kind == LAW_PIECEWISE else 0.0
     for i in range(n_steps):
         t = t0 + i * dt
+        t4 = t + dt - eps4
         b0 = R[2, 0]
         b1 = R[2, 1]
         b2 = R[2, 2]
@@ -350,7 +355,7 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
         ya, yb, yc = x0 + dt * k3a, x1 + dt * k3b, x2 + dt * k3c
         ta, tb, tc = dt * q3a, dt * q3b, dt * q3c
         s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k4a, k4b, k4c, k4p, k4d = _rhs(t + dt, ya, yb, yc, s20, s21, ps + dt * k3p, pd + dt * k3d,
+        k4a, k4b, k4c, k4p, k4d = _rhs(t4, ya, yb, yc, s20, s21, ps + dt * k3p, pd + dt * k3d,
                                        kind, lp, J0, gp, hp, waves)
         q4a, q4b, q4c = _dexpinv(ta, tb, tc, ya, yb, yc)
         f = dt / 6.0

@@ -135,7 +135,7 @@ class Run:
 def build_df(T, W, RR, P, PD) -> tuple[pd.DataFrame, np.ndarray]:
     """Assemble the Run DataFrame from integrator arrays."""
     RR = np.ascontiguousarray(RR)
-    E = euler_rows(RR)
+    E = euler_rows(RR) + 0.0  # + 0.0 turns −0.0 into 0.0
     df = pd.DataFrame({
         "omega1": W[:, 0], "omega2": W[:, 1], "omega3": W[:, 2],
         "roll": E[:, 0], "pitch": E[:, 1], "yaw": E[:, 2],
