@@ -87,9 +87,9 @@ def _report_times() -> None:
     if not TIMES:
         return
     widget = sum(v for k, v in TIMES.items() if k.startswith(("test_notebook_04", "test_notebook_05")))
-    lines = [f"{k:<60s} {v:7.1f} s" for k, v in TIMES.items()]
-    lines.append(f"{'notebooks 04-05 (budget 120 s)':<60s} {widget:7.1f} s")
-    lines.append(f"{'whole browser module (budget 180 s)':<60s} {sum(TIMES.values()):7.1f} s")
+    lines = [f"{k:<66s} {v:7.1f} s" for k, v in TIMES.items()]
+    lines.append(f"{'notebooks 04-05 (budget 120 s)':<66s} {widget:7.1f} s")
+    lines.append(f"{'whole browser module (budget 180 s)':<66s} {sum(TIMES.values()):7.1f} s")
     run = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
     head = f"# run {run} worker {os.environ.get('PYTEST_XDIST_WORKER', 'main')} {time.strftime('%Y-%m-%d %H:%M:%S')}"
     SHOTS.mkdir(parents=True, exist_ok=True)
