@@ -13,6 +13,7 @@ it should.
 """
 from __future__ import annotations
 
+import io
 import os
 import re
 import subprocess
@@ -129,6 +130,27 @@ def test_skip_reason_names_missing_playwright(monkeypatch):
     reason = why_unavailable()
     assert reason is not None and reason.startswith("the playwright Python package is not importable"), reason
     assert "environment.txt" in reason
+
+
+def test_changed_pixels_counts_exactly():
+    """The pixel comparison used on figures counts a pixel changed by 1 in a single channel: 7 of 100 pixels
+    changed gives exactly 0.07 (tolerance 1e-12); identical images 0.0; different sizes 1.0."""
+    from PIL import Image
+
+    from browser.lab import changed_pixels
+
+    def png(img) -> bytes:
+        buf = io.BytesIO()
+        img.save(buf, format="PNG")
+        return buf.getvalue()
+
+    base = Image.new("RGB", (10, 10), (200, 100, 50))
+    moved = base.copy()
+    for k in range(7):
+        moved.putpixel((k, 3), (200, 100, 51) if k % 2 else (201, 100, 50))
+    assert changed_pixels(png(base), png(base)) == 0.0
+    assert abs(changed_pixels(png(base), png(moved)) - 0.07) < 1e-12
+    assert changed_pixels(png(base), png(Image.new("RGB", (10, 11)))) == 1.0
 
 
 # -- the environment ----------------------------------------------------------------------------------------------

@@ -42,7 +42,7 @@ CONSOLE_ALLOW = (
                r"font-awesome/4\.4\.0/css/font-awesome\.min\.css\]$"),
 )
 
-# JS run in the page. `nb()` is the notebook panel in the main area.
+# JS run in the page; `nb` is the notebook panel in JupyterLab's main area.
 _JS_NB = "const nb = window.jupyterapp.shell.currentWidget;"
 
 _JS_STATE = _JS_NB + """
@@ -112,13 +112,14 @@ class Console:
 
 
 def changed_pixels(png_a: bytes, png_b: bytes) -> float:
-    """Fraction of pixels that differ between two PNG images (1.0 if their sizes differ)."""
+    """Fraction of pixels that differ in any RGB channel between two PNG images (1.0 if their sizes differ)."""
     a = Image.open(io.BytesIO(png_a)).convert("RGB")
     b = Image.open(io.BytesIO(png_b)).convert("RGB")
     if a.size != b.size:
         return 1.0
-    diff = ImageChops.difference(a, b).convert("L").point(lambda v: 255 if v else 0)
-    return diff.histogram()[255] / (a.size[0] * a.size[1])
+    r, g, bl = ImageChops.difference(a, b).split()
+    changed = ImageChops.lighter(ImageChops.lighter(r, g), bl).point(lambda v: 255 if v else 0)
+    return changed.histogram()[255] / (a.size[0] * a.size[1])
 
 
 class LabPage:
