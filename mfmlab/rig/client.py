@@ -240,26 +240,33 @@ class Rig:
     def record(self, duration_s: float, period_s: float = 0.05, *, notes: str = "") -> pd.DataFrame:
         """Poll STATUS and RPM every ``period_s`` (s) for ``duration_s`` (s).
 
-        Returns a DataFrame indexed by ``t`` (s, board time since the program started, or since
-        the recording started) with ``commanded_angle`` and ``servo_angle`` (rad), ``pulse_us``,
-        ``rpm``, ``state`` and ``watchdog``.  Each request also feeds the rig's host watchdog.
-        The run is logged to the current logbook (``mfmlab.logbook.current()``) when one is open.
+        Returns a DataFrame indexed by ``t`` (s), the scheduled sample times 0, period_s, ...
+        (since RUN when a program runs, else since the recording started), with ``board_t`` (s,
+        the rig's clock when it answered STATUS, relative to the same origin),
+        ``commanded_angle`` (rad, what the host asked for at ``board_t``), ``servo_angle`` (rad,
+        what the rig reports), ``pulse_us``, ``rpm``, ``state`` and ``watchdog``.  Every request
+        also feeds the rig's host watchdog.  The run is logged to the current logbook
+        (``mfmlab.logbook.current()``) when one is open.
         """
         if not np.isfinite(duration_s) or duration_s <= 0:
             raise ValueError(f"duration_s={duration_s!r} must be > 0 s")
         if not np.isfinite(period_s) or not 0 < period_s <= 0.4:
             raise ValueError(f"period_s={period_s!r} must be in (0, 0.4] s (the rig's watchdog is 0.5 s)")
         rows = []
-        t0 = None
+        origin = None
         n = int(round(duration_s / period_s)) + 1
-        for _ in range(n):
+        for k in range(n):
             s = self.status()
             r = self.rpm()
-            t0 = (self._program_t0 if self._program_t0 is not None else s["board_t"]) if t0 is None else t0
-            rows.append({"t": s["board_t"] - t0, "commanded_angle": self.commanded_angle(s["board_t"]),
+            if origin is None:
+                origin = self._program_t0 if self._program_t0 is not None else s["board_t"]
+                start = s["board_t"] - origin
+            rows.append({"t": start + k * period_s, "board_t": s["board_t"] - origin,
+                         "commanded_angle": self.commanded_angle(s["board_t"]),
                          "servo_angle": s["servo_angle"], "pulse_us": s["pulse_us"], "rpm": r,
                          "state": s["state"], "watchdog": s["watchdog"]})
-            self.sleep(period_s)
+            if k + 1 < n:   # wait for the next scheduled sample (rig time)
+                self.sleep(max(0.0, start + (k + 1) * period_s - (s["board_t"] - origin) - 0.002))
         data = pd.DataFrame(rows).set_index("t")
         self._log(data, notes)
         return data
