@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 
+import numpy as np
 import pandas as pd
 
 from mfmlab.io.tables import load, printed_resolution
@@ -32,13 +33,19 @@ def deviation_pct(test, moses):
     Parameters
     ----------
     test, moses : float or array-like, any unit (the same for both)
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for scalar inputs, else an array of the inputs' shape.
     """
-    t = pd.to_numeric(pd.Series(test) if not hasattr(test, "__len__") else pd.Series(list(test)), errors="raise")
-    m = pd.to_numeric(pd.Series(moses) if not hasattr(moses, "__len__") else pd.Series(list(moses)), errors="raise")
-    if (t <= 0).any():
-        raise ValueError(f"deviation_pct: test values must be positive (they divide), got {list(t)}")
-    out = (m - t).abs() / t * 100.0  # |MOSES - test| / test
-    return float(out.iloc[0]) if not hasattr(test, "__len__") else out.to_numpy()
+    t, m = np.asarray(test, dtype=float), np.asarray(moses, dtype=float)
+    if t.shape != m.shape:
+        raise ValueError(f"deviation_pct: test and moses must have the same shape, got {t.shape} and {m.shape}")
+    if np.any(~(t > 0)):
+        raise ValueError(f"deviation_pct: test values must be positive (they divide), got {t.tolist()}")
+    out = np.abs(m - t) / t * 100.0  # |MOSES - test| / test
+    return float(out) if out.ndim == 0 else out
 
 
 def reduction_pct(reference, reduced):
