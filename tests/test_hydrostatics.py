@@ -125,7 +125,7 @@ def test_slab_and_shell_radii_against_numerical_integration():
 
 def test_compose_two_point_masses():
     """Two equal point masses 2 m apart: KG midway, k = 1 m (exact)."""
-    m, kg, k = compose([MassItem("a", 1.0, 0.0, 0.0), MassItem("b", 1.0, 2.0, 0.0)])
+    m, kg, k = compose([MassItem(name="a", mass=1.0, z=0.0, k_own=0.0), MassItem(name="b", mass=1.0, z=2.0, k_own=0.0)])
     assert (m, kg, k) == (2.0, 1.0, 1.0)
 
 
@@ -145,13 +145,15 @@ def test_bad_inputs_named():
     with pytest.raises(ValueError, match="scale"):
         Barge.from_loading_condition("LC0", scale="tank")
     with pytest.raises(ValueError, match="displacement"):
-        Barge(50, 12, 10, -318e3, 5.0, 9.0)
+        Barge(length=50, beam=12, depth=10, displacement=-318e3, KG=5.0, k=9.0)
     with pytest.raises(ValueError, match="sink"):
-        Barge(50, 12, 10, 7e6, 5.0, 9.0)
+        Barge(length=50, beam=12, depth=10, displacement=7e6, KG=5.0, k=9.0)
     with pytest.raises(ValueError, match="KG"):
-        Barge(50, 12, 10, 318e3, 11.0, 9.0)
+        Barge(length=50, beam=12, depth=10, displacement=318e3, KG=11.0, k=9.0)
     with pytest.raises(ValueError, match="not initially stable"):
-        _ = Barge(50, 12, 10, 5.5e6, 9.9, 4.0).natural_roll_period
+        _ = Barge(length=50, beam=12, depth=10, displacement=5.5e6, KG=9.9, k=4.0).natural_roll_period
+    with pytest.raises(TypeError):
+        Barge(50, 12, 10, 318e3, 5.0, 9.0)  # physical parameters are keyword-only
     with pytest.raises(ValueError, match="lam|scale"):
         Barge.from_loading_condition("LC0", scale="model", lam=0)
 
@@ -176,7 +178,7 @@ def test_weight_placement_meets_targets(lc, kxx_frac, kyy_frac):
     assert (w["x_m"].abs() <= b.length / 2 + 1e-12).all() and (w["y_m"].abs() <= b.beam / 2 + 1e-12).all()
     assert ((w["z_m"] >= -1e-12) & (w["z_m"] <= b.depth + 1e-12)).all()
     # the floating barge with these weights has the draft of the loading condition
-    assert Barge(b.length, b.beam, b.depth, p["mass"], p["KG"], b.k, rho=b.rho).draft == pytest.approx(b.draft, rel=1e-12)
+    assert Barge(length=b.length, beam=b.beam, depth=b.depth, displacement=p["mass"], KG=p["KG"], k=b.k, rho=b.rho).draft == pytest.approx(b.draft, rel=1e-12)
 
 
 def test_weight_placement_unreachable_and_bad_input():

@@ -52,7 +52,7 @@ LC0_PERIOD = 4.391  # s, thesis Table 4, test 16 (full scale)
 FEED_DENSITY = 650.0  # kg/m^3, assumption: bulk density of pelleted fish feed
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MassItem:
     """A rigid mass with its centroid height and its own roll radius of gyration.
 
@@ -75,7 +75,7 @@ class MassItem:
     def slab(cls, name: str, *, mass: float, z_bottom: float, density: float, length: float, beam: float) -> "MassItem":
         """A uniform slab filling the plan ``length × beam`` from ``z_bottom`` up (kg, m, kg/m^3, m, m)."""
         h = mass / (density * length * beam)  # m, slab height
-        return cls(name, mass, z_bottom + h / 2, math.sqrt((beam**2 + h**2) / 12.0))  # k² = (B² + h²)/12
+        return cls(name=name, mass=mass, z=z_bottom + h / 2, k_own=math.sqrt((beam**2 + h**2) / 12.0))  # k² = (B² + h²)/12
 
     @classmethod
     def box_shell(cls, name: str, *, mass: float, length: float, beam: float, depth: float) -> "MassItem":
@@ -83,7 +83,7 @@ class MassItem:
 
         Plates: bottom and deck (L×B at z = ∓D/2 from G), sides (L×D at y = ±B/2), ends (B×D).
         """
-        return cls(name, mass, depth / 2, shell_radii(length=length, beam=beam, depth=depth)[0])
+        return cls(name=name, mass=mass, z=depth / 2, k_own=shell_radii(length=length, beam=beam, depth=depth)[0])
 
 
 def shell_radii(*, length: float, beam: float, depth: float) -> tuple[float, float]:
@@ -115,7 +115,7 @@ def compose(items: list[MassItem]) -> tuple[float, float, float]:
     return m, kg, math.sqrt(inertia / m)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Barge:
     """A box-shaped barge floating upright at even keel.
 
@@ -196,9 +196,9 @@ class Barge:
         src = {"length": "thesis section 9.1.1 (LOA 50 m)", "beam": "thesis section 9.1.1 (12 m)",
                "depth": "thesis section 9.1.1 (height 10 m)", "rho": "sea water 1025 kg/m^3, docs/conventions.md",
                "displacement": f"thesis section 9.1.1 ({LOADING_CONDITIONS[key] / 1e3:g} t)"}
-        lc0 = cls(L, B, D, LOADING_CONDITIONS["LC0"], LC0_KG, 1.0, rho=rho_full, name="LC0")
+        lc0 = cls(length=L, beam=B, depth=D, displacement=LOADING_CONDITIONS["LC0"], KG=LC0_KG, k=1.0, rho=rho_full)
         k0 = LC0_PERIOD * math.sqrt(lc0.g * lc0.GM) / (2 * math.pi)  # eq 81 inverted: k = T √(g GM) / 2π
-        items = [MassItem("LC0 light ship", LOADING_CONDITIONS["LC0"], LC0_KG, k0)]
+        items = [MassItem(name="LC0 light ship", mass=LOADING_CONDITIONS["LC0"], z=LC0_KG, k_own=k0)]
         src["KG"] = "assumption: LC0 KG = D/2 = 5.0 m (uniform thin steel shell)"
         src["k"] = "eq 81 inverted with LC0 KG and T = 4.391 s (Table 4, test 16): effective, incl. added inertia"
         if key in ("LC1", "LC2"):
@@ -213,7 +213,7 @@ class Barge:
             src["KG"] += "; + 568 t feed, full-plan block at 650 kg/m^3 on the ballast (assumption)"
             src["k"] += " and the feed block"
         m, kg, k = compose(items)
-        barge = cls(L, B, D, m, kg, k, rho=rho_full, name=key, sources=src)
+        barge = cls(length=L, beam=B, depth=D, displacement=m, KG=kg, k=k, rho=rho_full, name=key, sources=src)
         return barge.to_scale("model", lam=lam, rho_model=rho_model) if scale == "model" else barge
 
     def to_scale(self, scale: str, *, lam: float = LAMBDA,  # -, eq 83
@@ -224,7 +224,7 @@ class Barge:
             raise ValueError(f"scale must be 'full' or 'model', got {scale!r}")
         if scale == self.scale:
             return self
-        s = FroudeScaling(lam, rho_full, rho_model)
+        s = FroudeScaling(scale=lam, rho_full=rho_full, rho_model=rho_model)
         conv = s.to_model if scale == "model" else s.to_full
         return replace(self, length=conv(self.length, "length"), beam=conv(self.beam, "length"),
                        depth=conv(self.depth, "length"), KG=conv(self.KG, "length"), k=conv(self.k, "length"),

@@ -72,7 +72,7 @@ QUANTITIES: dict[str, tuple[float, bool]] = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FroudeScaling:
     """Froude scaling law between model and full scale.
 
@@ -132,14 +132,14 @@ def to_full(value, quantity: str, *, scale: float = LAMBDA,  # -
             rho_full: float = RHO_FULL,  # kg/m^3
             rho_model: float = RHO_MODEL):  # kg/m^3
     """Model-scale ``value`` of ``quantity`` → full scale (eqs 83, 84, 87); see :class:`FroudeScaling`."""
-    return FroudeScaling(scale, rho_full, rho_model).to_full(value, quantity)
+    return FroudeScaling(scale=scale, rho_full=rho_full, rho_model=rho_model).to_full(value, quantity)
 
 
 def to_model(value, quantity: str, *, scale: float = LAMBDA,  # -
              rho_full: float = RHO_FULL,  # kg/m^3
              rho_model: float = RHO_MODEL):  # kg/m^3
     """Full-scale ``value`` of ``quantity`` → model scale (eqs 83, 84, 87); see :class:`FroudeScaling`."""
-    return FroudeScaling(scale, rho_full, rho_model).to_model(value, quantity)
+    return FroudeScaling(scale=scale, rho_full=rho_full, rho_model=rho_model).to_model(value, quantity)
 
 
 def deep_water_wavelength(period, *, g: float = G):  # m/s^2
