@@ -9,16 +9,21 @@ grades unchanged (6 and 0). Exact points: no tolerance (points are sums of integ
 from __future__ import annotations
 
 import csv
+import fcntl
+import hashlib
+import json
 import os
 import secrets
-import stat
+import tempfile
+import time
 from pathlib import Path
 
 import nbformat
 import pytest
 
 from mfmlab.cli import main as mfmlab_main
-from mfmlab.grading.sandbox import UID_BASE, isolation_available, uid_processes
+from mfmlab.grading.batch import grade_batch, write_feedback, write_gradebook
+from mfmlab.grading.sandbox import Limits, isolation_available, uid_processes
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "tests" / "data" / "grading" / "grading-demo.ipynb"
@@ -119,9 +124,8 @@ def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat
     return c
 
 
-@pytest.fixture(scope="module")
-def batch(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("hostile")
+def _run_batch(tmp: Path) -> dict:
+    """Grade the hostile class once; everything the tests need, as JSON-ready data."""
     tests_dir, subs, decoy = tmp / "tests", tmp / "subs", tmp / "decoy"
     assert mfmlab_main(["assign", str(DEMO), "--out", str(tmp / "ex"), "--tests-out", str(tests_dir)]) == 0
     decoy.mkdir()
@@ -132,20 +136,47 @@ def batch(tmp_path_factory):
     for student, (nb, _, _) in cases.items():
         (subs / student).mkdir(parents=True)
         nbformat.write(nb, subs / student / "grading-demo.ipynb")
-    before = {p: p.read_bytes() for p in [*sorted(tests_dir.iterdir()), decoy / "keep.txt",
-                                           *sorted(subs.rglob("*.ipynb"))]}
-    out = tmp / "gradebook.csv"
-    rc = mfmlab_main(["grade", str(subs), "--tests", str(tests_dir), "--out", str(out), "--jobs", str(JOBS),
-                      "--timeout", "60", "--cell-timeout", "3", "--call-timeout", "3", "--memory", "1536",
-                      "--nproc", "48", "--no-progress"])
-    rows = {r["student"]: r for r in csv.DictReader(out.open())}
-    return {"rc": rc, "rows": rows, "cases": cases, "before": before, "tmp": tmp, "decoy": decoy}
+    watched = [*sorted(tests_dir.iterdir()), decoy / "keep.txt", *sorted(subs.rglob("*.ipynb"))]
+    before = {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for p in watched}
+    limits = Limits(timeout_s=60, cell_timeout_s=3, call_timeout_s=3, memory_mb=1536, nproc=48)
+    started = time.time()
+    results = grade_batch(subs, tests_dir, jobs=JOBS, limits=limits, progress=False)
+    write_gradebook(results, tmp / "gradebook.csv")
+    write_feedback(results, tmp / "feedback")
+    created = [str(p) for p in OUTSIDE_TARGETS.values() if p.exists()]
+    leftover = [str(p) for p in Path(tempfile.gettempdir()).glob("mfmlab-grade-*")
+                if p.is_dir() and p.name != "mfmlab-grade-uids" and p.stat().st_mtime >= started]
+    for p in created:
+        Path(p).unlink()
+    after = {p: hashlib.sha256(Path(p).read_bytes()).hexdigest() if Path(p).exists() else None for p in before}
+    return {"rows": {r["student"]: r for r in csv.DictReader((tmp / "gradebook.csv").open())},
+            "uids": sorted({r["uid"] for r in results if r["uid"] is not None}),
+            "before": before, "after": after, "created": created, "leftover_dirs": leftover,
+            "cheater_feedback": (tmp / "feedback" / "cheater.txt").read_text(),
+            "expected": {s: [sorted(st), pts] for s, (_, st, pts) in cases.items()},
+            "tmp": str(tmp)}
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory, request):
+    """The batch runs once per test session, also under pytest-xdist (the first worker runs it,
+    the others wait on a file lock and read its JSON result)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is None:
+        return _run_batch(tmp_path_factory.mktemp("hostile"))
+    shared = tmp_path_factory.getbasetemp().parent
+    result = shared / "hostile-batch.json"
+    with open(shared / "hostile-batch.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not result.exists():
+            result.write_text(json.dumps(_run_batch(tmp_path_factory.mktemp("hostile"))))
+    return json.loads(result.read_text())
 
 
 def test_batch_grades_every_submission(batch):
-    """Every student has a row and the exit code says all were graded (0)."""
-    assert batch["rc"] == 0
-    assert set(batch["rows"]) == set(batch["cases"])
+    """Every student has a row and none is 'ungraded' (the grader itself never failed)."""
+    assert set(batch["rows"]) == set(batch["expected"])
+    assert not [s for s, r in batch["rows"].items() if r["status"] == "ungraded"]
 
 
 @pytest.mark.parametrize("student", ["honest-full", "honest-zero", "infinite-loop", "sleep-forever",
@@ -154,7 +185,7 @@ def test_batch_grades_every_submission(batch):
                                      "one-huge-print", "hanging-answer"])
 def test_status_and_honest_points(batch, student):
     """Each hostile case gets a status and exactly the points its honest parts earn."""
-    _, statuses, expected = batch["cases"][student]
+    statuses, expected = batch["expected"][student]
     row = batch["rows"][student]
     assert row["status"] in statuses, f"{student}: status {row['status']!r} ({row['notes']})"
     assert float(row["total"]) == expected, f"{student}: {row['total']} points, want {expected} ({row['notes']})"
@@ -169,20 +200,18 @@ def test_answer_that_kills_its_kernel_scores_only_what_ran_before(batch):
 
 
 def test_nothing_outside_the_sandbox_changed(batch):
-    """The vandal's writes and deletions outside its copy had no effect (tests, decoy, other students)."""
-    for path, data in batch["before"].items():
-        assert path.exists() and path.read_bytes() == data, f"{path} was changed or deleted"
-    for key, path in OUTSIDE_TARGETS.items():
-        exists = path.exists()
-        if exists:
-            path.unlink()
-        assert not exists, f"a submission created {path} ({key})"
+    """The vandal's writes and deletions outside its copy had no effect: the tests bundle, a
+    world-writable decoy file and every other student's notebook are byte-identical (sha256), and
+    none of the files it tried to create in the repo, $HOME, /tmp or /var/tmp exists."""
+    changed = [p for p, h in batch["before"].items() if batch["after"][p] != h]
+    assert not changed, f"changed or deleted outside the sandbox: {changed}"
+    assert batch["created"] == [], f"a submission created {batch['created']}"
 
 
 def test_feedback_names_the_failing_tests(batch):
     """The cheater's feedback file lists each failing test with its message; the chatty one's notes say
     its output was cut at the 2 MB cap."""
-    text = (batch["tmp"] / "feedback" / "cheater.txt").read_text()
+    text = batch["cheater_feedback"]
     assert "1/6 points" in text and "[FAIL] test_double_random" in text and "[FAIL] test_roll_history_random" in text
     assert "double([" in text  # the assertion message names the call
     assert "output over 2 MB was discarded" in batch["rows"]["chatty"]["notes"]
@@ -190,9 +219,7 @@ def test_feedback_names_the_failing_tests(batch):
 
 def test_no_sandbox_process_or_folder_survives(batch):
     """After the batch no process of a sandbox uid is alive and no grader temp folder is left."""
-    for slot in range(JOBS):
-        assert uid_processes(UID_BASE + slot) == [], f"processes of uid {UID_BASE + slot} survived"
-    import tempfile
-    left = [p for p in Path(tempfile.gettempdir()).glob("mfmlab-grade-*") if p.stat().st_uid == os.getuid()
-            and stat.S_ISDIR(p.stat().st_mode) and p.stat().st_mtime > batch["tmp"].stat().st_mtime]
-    assert not left, f"temp folders left: {left}"
+    assert batch["uids"], "the batch ran no sandboxed kernel"
+    for uid in batch["uids"]:
+        assert uid_processes(uid) == [], f"processes of sandbox uid {uid} survived the batch"
+    assert batch["leftover_dirs"] == [], f"grader temp folders left: {batch['leftover_dirs']}"

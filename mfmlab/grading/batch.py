@@ -26,7 +26,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from mfmlab.grading.sandbox import UID_BASE, Limits, isolation_available, kill_uid
+from mfmlab.grading.layout import tests_in_cell
+from mfmlab.grading.sandbox import UID_BASE, Limits, UidLease, isolation_available, kill_uid
 
 __all__ = ["STATUSES", "find_submissions", "extract_zip", "grade_batch", "write_gradebook", "write_feedback"]
 
@@ -84,10 +85,12 @@ def _fmt(x: float) -> str:
 
 
 class _Worker:
-    """One worker process and its slot (uid); restarted after a crash or an overrun."""
+    """One worker process and its leased sandbox uid; restarted after a crash or an overrun."""
 
-    def __init__(self, slot: int, uid_base: int):
-        self.slot, self.uid_base, self.proc = slot, uid_base, None
+    def __init__(self, uid_base: int):
+        self.lease = UidLease(uid_base) if isolation_available() else None
+        self.uid = self.lease.uid if self.lease else None
+        self.proc: subprocess.Popen | None = None
         self.lines: queue.Queue[str | None] = queue.Queue()
 
     def _spawn(self) -> None:
@@ -130,8 +133,8 @@ class _Worker:
                 pass
             self.proc.wait()
             self.proc = None
-        if isolation_available():
-            kill_uid(self.uid_base + self.slot)
+        if self.uid is not None:
+            kill_uid(self.uid)
 
     def close(self) -> None:
         if self.proc is not None and self.proc.poll() is None:
@@ -141,11 +144,23 @@ class _Worker:
             except subprocess.TimeoutExpired:
                 pass
         self.kill()
+        if self.lease is not None:
+            self.lease.release()
 
 
 def _row(task: dict[str, Any], status: str, notes: list[str], t0: float) -> dict[str, Any]:
     return {"student": task["student"], "notebook": task["notebook"], "status": status, "outcomes": [],
-            "notes": notes, "seconds": round(time.monotonic() - t0, 2), "isolation": ""}
+            "notes": notes, "seconds": round(time.monotonic() - t0, 2), "isolation": "", "uid": task.get("uid")}
+
+
+def _zero_row(task: dict[str, Any], status: str, note: str, t0: float) -> dict[str, Any]:
+    """A row without running anything: every test of the bundle (found by parsing it) earns 0."""
+    path = Path(task["tests"])
+    specs = tests_in_cell(path.read_text(), hidden=False, cell=0, where=str(path))
+    row = _row(task, status, [note], t0)
+    row["outcomes"] = [{"question": t.question, "name": t.name, "points": t.points, "earned": 0.0,
+                        "status": "error", "message": note, "hint": ""} for t in specs]
+    return row
 
 
 def grade_batch(submissions: Path, tests: Path, *, jobs: int = 2, limits: Limits = Limits(),
@@ -202,8 +217,8 @@ def _run_all(tasks, jobs, limits, progress, uid_base, tqdm) -> list[dict[str, An
     lock = threading.Lock()
     bar = tqdm(total=len(tasks), desc="grading", unit="nb", disable=not progress, file=sys.stderr)
 
-    def loop(slot: int) -> None:
-        worker = _Worker(slot, uid_base)
+    def loop() -> None:
+        worker = _Worker(uid_base)
         try:
             while True:
                 try:
@@ -212,20 +227,20 @@ def _run_all(tasks, jobs, limits, progress, uid_base, tqdm) -> list[dict[str, An
                     return
                 t0 = time.monotonic()
                 if task["path"] is None:
-                    res = _row(task, "missing", ["no notebook handed in"], t0)
+                    res = _zero_row(task, "missing", "no notebook handed in", t0)
                 elif task.get("too_big"):
-                    res = _row(task, "error", [f"the notebook is larger than {MAX_NOTEBOOK_BYTES // 2**20} MB"], t0)
+                    res = _zero_row(task, "error", f"the notebook is larger than {MAX_NOTEBOOK_BYTES // 2**20} MB", t0)
                 else:
                     n_tests = Path(task["tests"]).read_text().count("@test(")
                     hard = limits.timeout_s + n_tests * (limits.call_timeout_s + 15) + 120
-                    res = worker.run({**task, "slot": slot}, hard)
+                    res = worker.run({**task, "uid": worker.uid}, hard)
                 with lock:
                     results.append(res)
                     bar.update(1)
         finally:
             worker.close()
 
-    threads = [threading.Thread(target=loop, args=(k,)) for k in range(min(jobs, len(tasks)) or 1)]
+    threads = [threading.Thread(target=loop) for _ in range(min(jobs, len(tasks)) or 1)]
     for th in threads:
         th.start()
     for th in threads:

@@ -46,7 +46,7 @@ def _result(task: dict[str, Any], status: str, outcomes: list[dict], notes: list
             isolation: str = "") -> dict[str, Any]:
     return {"student": task["student"], "notebook": task["notebook"], "status": status,
             "outcomes": outcomes, "notes": notes, "seconds": round(time.monotonic() - t0, 2),
-            "isolation": isolation}
+            "isolation": isolation, "uid": task.get("uid")}
 
 
 def grade_submission(task: dict[str, Any]) -> dict[str, Any]:
@@ -64,8 +64,7 @@ def grade_submission(task: dict[str, Any]) -> dict[str, Any]:
     except Exception as exc:  # noqa: BLE001 - any unreadable file is the student's error
         outcomes = [_zero(s, "the notebook could not be read") for s in specs]
         return _result(task, "error", outcomes, [f"unreadable notebook: {type(exc).__name__}: {exc}"], t0)
-    box = Sandbox(Path(task["workroot"]), task["slot"], limits, hide=[Path(p) for p in task["hide"]],
-                  uid_base=task.get("uid_base", 61000))
+    box = Sandbox(Path(task["workroot"]), task.get("uid"), limits, hide=[Path(p) for p in task["hide"]])
     run = NotebookRun(nb, box)
     try:
         box.copy_in(Path(task["path"]))

@@ -2,10 +2,10 @@
 
 ``Sandbox`` owns everything a submission can touch and everything it can start:
 
-* a folder ``WORKROOT/s<slot>-<random>`` (mode 0700, owned by the submission's uid) holding the
+* a folder ``WORKROOT/s<uid>-<random>`` (mode 0700, owned by the submission's uid) holding the
   copy of the notebook the kernel runs;
 * the kernel, launched through ``python -m mfmlab.grading.jail`` (private mount namespace,
-  limits from ``Limits``, the unprivileged uid ``UID_BASE + slot`` when the grader is root,
+  limits from ``Limits``, an unprivileged uid leased from a pool (``UidLease``) when the grader is root,
   because root ignores RLIMIT_NPROC and could read and write everything);
 * cleanup: ``kill_all`` signals every process of that uid (so double-forked or re-parented
   children die too), then the folder is removed.
@@ -24,9 +24,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Limits", "Sandbox", "UID_BASE", "kill_uid", "uid_processes", "isolation_available"]
+__all__ = ["Limits", "Sandbox", "UidLease", "UID_BASE", "UID_COUNT", "kill_uid", "uid_processes",
+           "isolation_available"]
 
-UID_BASE = 61000  # first uid used for sandboxed kernels (must not belong to a real account)
+UID_BASE = 61000  # first uid used for sandboxed kernels (uids that belong to an account are skipped)
+UID_COUNT = 1000  # size of the uid pool
 KERNEL_NAME = "mfmlab-sandbox"
 
 
@@ -133,12 +135,46 @@ def _reap() -> None:
         pass
 
 
-def _check_free_uid(uid: int) -> None:
+def _is_account(uid: int) -> bool:
     try:
-        name = pwd.getpwuid(uid).pw_name
+        pwd.getpwuid(uid)
     except KeyError:
-        return
-    raise ValueError(f"sandbox uid {uid} belongs to account {name!r}; choose another --uid-base")
+        return False
+    return True
+
+
+class UidLease:
+    """An exclusive claim on one sandbox uid from the pool, safe between concurrent graders.
+
+    Each uid has a lock file in a root-only folder; the lease holds an ``flock`` on it, so two
+    grading runs on one machine never share a uid (sharing would let ``kill_uid`` of one run kill
+    the other's kernels, and let two submissions touch each other's files).
+    """
+
+    def __init__(self, base: int = UID_BASE, count: int = UID_COUNT):
+        import fcntl
+        import tempfile
+
+        folder = Path(tempfile.gettempdir()) / "mfmlab-grade-uids"
+        folder.mkdir(mode=0o700, exist_ok=True)
+        for uid in range(base, base + count):
+            if _is_account(uid):
+                continue
+            fd = os.open(folder / f"{uid}.lock", os.O_CREAT | os.O_RDWR, 0o600)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            self.uid, self._fd = uid, fd
+            kill_uid(uid)  # leftovers of an earlier, interrupted run
+            return
+        raise RuntimeError(f"no free sandbox uid in {base}..{base + count - 1}")
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
 
 class Sandbox:
@@ -148,23 +184,19 @@ class Sandbox:
     ----------
     workroot : Path
         The grader's private work folder (root-owned, mode 0711).
-    slot : int
-        Job slot; selects the uid ``uid_base + slot``.
+    uid : int or None
+        The submission's uid (held through a ``UidLease``); None when not running as root.
     limits : Limits
         Resource limits of the kernel.
     hide : list of Path
         Paths the kernel must not see (covered by empty tmpfs in its mount namespace).
     """
 
-    def __init__(self, workroot: Path, slot: int, limits: Limits, *, hide: list[Path] = (),
-                 uid_base: int = UID_BASE):
+    def __init__(self, workroot: Path, uid: int | None, limits: Limits, *, hide: list[Path] = ()):
         self.limits = limits
-        self.root_mode = isolation_available()
-        self.uid = uid_base + slot if self.root_mode else None
-        if self.uid is not None:
-            _check_free_uid(self.uid)
-            kill_uid(self.uid)  # leftovers of an earlier, interrupted run
-        self.dir = workroot / f"s{slot}-{secrets.token_hex(4)}"
+        self.root_mode = isolation_available() and uid is not None
+        self.uid = uid if self.root_mode else None
+        self.dir = workroot / f"s{uid or 0}-{secrets.token_hex(4)}"
         self.dir.mkdir(mode=0o700)
         self.spec_dir = workroot / f".spec-{self.dir.name}"
         self.spec_dir.mkdir(mode=0o700)
