@@ -281,3 +281,30 @@ def test_console_script_runs(tmp_path):
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(exe), "log", "verify", "--db", db], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "empty logbook; OK" in r.stdout, r.stdout + r.stderr
+
+
+def test_rig_runs_from_threads_share_one_auto_session(tmp_path):
+    """Eight threads logging rig runs into the current logbook at once: 8 runs with distinct hashes and
+    exactly one automatically opened session (it is created inside the write transaction)."""
+    import threading
+
+    errors = []
+
+    def log(i):
+        t = np.arange(0, 0.5, 0.01)
+        try:
+            current().record_rig_run(pd.DataFrame({"rpm": 1000.0 * i + t}, index=pd.Index(t, name="t")),
+                                     program=i, url="mfmrig://")
+        except Exception as exc:  # noqa: BLE001 (reported below)
+            errors.append(repr(exc))
+
+    with Logbook.init(tmp_path / "lb") as lb:
+        threads = [threading.Thread(target=log, args=(i,)) for i in range(8)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        assert errors == []
+        runs = lb.runs()
+        assert sorted(runs["rig_program"]) == list(range(8)) and runs["raw_sha256"].is_unique
+        assert list(lb.sessions()["n_runs"]) == [8]

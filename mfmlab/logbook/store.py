@@ -248,12 +248,11 @@ class Logbook(MaintenanceMixin):
                "repeat": 1, "sample_rate_hz": info.rate, "n_frames": info.n_frames, "duration_s": info.duration,
                "original_name": f"rig-program{program if program is not None else 'none'}-{stamp}.csv",
                "notes": notes, "rig_program": program, "rig_url": url, "rig_firmware": firmware}
-        if session is None and self.sessions().empty:
-            session = self.new_session(operator=getpass.getuser(), tank="gyro rig", notes="opened by record_rig_run")
-        return self._insert_run(row, sha, size, session, None, "error", "rig data")
+        auto = {"operator": getpass.getuser(), "tank": "gyro rig", "notes": "opened by record_rig_run"}
+        return self._insert_run(row, sha, size, session, None, "error", "rig data", auto_session=auto)
 
     def _insert_run(self, row: dict, sha: str, size: int, session: int | None, cfg: dict | None,
-                    on_duplicate: str, source: str) -> int:
+                    on_duplicate: str, source: str, auto_session: dict | None = None) -> int:
         r = T["runs"]
         ins = pg_insert if self._db.dialect == "postgresql" else sqlite_insert
         try:
@@ -261,7 +260,7 @@ class Logbook(MaintenanceMixin):
                 existing = conn.execute(select(r.c.id).where(r.c.raw_sha256 == sha)).scalar()
                 if existing is not None:
                     return self._duplicate(existing, source, on_duplicate)
-                sid = self._session_id(conn, session)
+                sid = self._session_id(conn, session, auto_session)
                 conn.execute(ins(T["raw_files"]).values(sha256=sha, size_bytes=size, stored_at=now_utc())
                              .on_conflict_do_nothing(index_elements=["sha256"]))
                 cid = self.configuration(**cfg, conn=conn) if cfg else None
@@ -282,10 +281,13 @@ class Logbook(MaintenanceMixin):
         raise DuplicateRunError(f"{source} is already in the logbook as run {existing} (same SHA-256 content); "
                                 "nothing imported. Use on_duplicate='skip' / --skip-duplicates to ignore it.", int(existing))
 
-    def _session_id(self, conn: Any, session: int | None) -> int:
+    def _session_id(self, conn: Any, session: int | None, auto: dict | None = None) -> int:
         s = T["sessions"]
         if session is None:
             sid = conn.execute(select(func.max(s.c.id))).scalar()
+            if sid is None and auto is not None:  # inside the write transaction: no race between writers
+                row = {**auto, "date": _check_date(None), "created_at": now_utc()}
+                return int(conn.execute(s.insert().returning(s.c.id), row).scalar_one())
             if sid is None:
                 raise LogbookValidationError("session: the logbook has no session yet; create one first "
                                              "(lb.new_session(...) or `mfmlab log session new`)")
