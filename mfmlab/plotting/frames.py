@@ -28,18 +28,20 @@ def plot_frames(poses: dict, *, scale: float = 1.0,  # m, length of each drawn b
     fig = plt.figure(figsize=(5.5, 5))
     ax = fig.add_subplot(projection="3d")
     pts = []
-    for name, pose in poses.items():
+    for i, (name, pose) in enumerate(poses.items()):
         if isinstance(pose, np.ndarray) and pose.shape == (4, 4):
             R, x = pose[:3, :3], pose[:3, 3]
         else:
             R, x = (np.asarray(a, dtype=float) for a in pose)
         for k in range(3):
             ax.quiver(*x, *(scale * R[:, k]), color=_AXIS_COLOURS[k], linewidth=2)
-        ax.text(*(x + 0.08 * scale), name)
+        ax.text(*(x + scale * np.array([0.08, 0.08, -0.25 * (i % 3)])), name, fontsize=8)
         pts += [x] + [x + scale * R[:, k] for k in range(3)]
     allp = np.array(pts)
-    lo, hi = allp.min() - 0.2 * scale, allp.max() + 0.2 * scale
-    ax.set(xlim=(lo, hi), ylim=(lo, hi), zlim=(lo, hi), xlabel="x1 (m)", ylabel="x2 (m)", zlabel="x3 (m)", title=title)
+    lo, hi = allp.min(axis=0) - 0.2 * scale, allp.max(axis=0) + 0.2 * scale
+    ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2]),
+           xlabel="x1 (m)", ylabel="x2 (m)", zlabel="x3 (m)", title=title)
+    ax.set_box_aspect(hi - lo)  # equal scale on the three axes: right angles look right
     return fig
 
 
