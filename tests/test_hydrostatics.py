@@ -192,3 +192,17 @@ def test_weight_placement_unreachable_and_bad_input():
     with pytest.raises(ValueError, match="target_kxx"):
         place_weights(b, hull_mass=8.0, target_kxx=-1.0)
     assert isinstance(mass_properties(pd.DataFrame({"mass_kg": [1.0], "x_m": [0], "y_m": [0], "z_m": [1]})), dict)
+
+
+def test_numpy_scalars_accepted_and_plots_return_figures():
+    from matplotlib.figure import Figure
+
+    from mfmlab.plotting.hydro import plot_loading_conditions, plot_weights
+
+    b = Barge(length=np.float64(50), beam=np.int64(12), depth=10, displacement=np.float32(318e3), KG=5.0, k=9.0)
+    assert b.draft == pytest.approx(318e3 / (1025 * 600), rel=1e-6)
+    m = Barge.from_loading_condition("LC0", scale="model")
+    w = place_weights(m, hull_mass=8.0, target_kxx=0.4 * m.beam, n_pairs=2)
+    assert isinstance(plot_weights(w, length=m.length, beam=m.beam, depth=m.depth), Figure)
+    table = pd.DataFrame({lc: Barge.from_loading_condition(lc).summary()["value"] for lc in ("LC0", "LC1", "LC2")}).T
+    assert isinstance(plot_loading_conditions(table), Figure)

@@ -29,6 +29,7 @@ recomputes those from the returned table.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -155,7 +156,7 @@ class Barge:
     def __post_init__(self) -> None:
         for p in ("length", "beam", "depth", "displacement", "k", "rho", "g"):
             v = getattr(self, p)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
                 raise ValueError(f"Barge: {p} must be a positive finite number, got {v!r}")
         if not (math.isfinite(self.KG) and 0 <= self.KG <= self.depth):
             raise ValueError(f"Barge: KG = {self.KG!r} m must lie inside the hull, 0 <= KG <= depth = {self.depth} m")

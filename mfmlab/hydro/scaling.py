@@ -34,6 +34,7 @@ Angles, accelerations and translation RAOs are unchanged. See ``docs/conventions
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,7 +100,7 @@ class FroudeScaling:
     def __post_init__(self) -> None:
         for name in ("scale", "rho_full", "rho_model"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
                 raise ValueError(f"FroudeScaling: {name} must be a positive finite number, got {v!r}")
 
     def factor(self, quantity: str) -> float:
@@ -114,11 +115,11 @@ class FroudeScaling:
             f *= self.rho_full / self.rho_model  # Δ_F = Δ_M λ³ ρ_F/ρ_M (eq 84, inverted)
         return f
 
-    def to_full(self, value, quantity: str):
-        """Model-scale ``value`` → full scale (float or array, same unit system)."""
+    def to_full(self, value, quantity: str) -> float | np.ndarray:
+        """Model-scale ``value`` (float or array, SI unit of ``quantity``) → full scale, same unit."""
         return np.asarray(value, dtype=float) * self.factor(quantity) if np.ndim(value) else float(value) * self.factor(quantity)
 
-    def to_model(self, value, quantity: str):
+    def to_model(self, value, quantity: str) -> float | np.ndarray:
         """Full-scale ``value`` → model scale, e.g. T_P,M = T_P,F / √λ (eq 87), Δ_M = Δ_F ρ_M/(λ³ ρ_F) (eq 84)."""
         return np.asarray(value, dtype=float) / self.factor(quantity) if np.ndim(value) else float(value) / self.factor(quantity)
 
@@ -130,19 +131,30 @@ class FroudeScaling:
 
 def to_full(value, quantity: str, *, scale: float = LAMBDA,  # -
             rho_full: float = RHO_FULL,  # kg/m^3
-            rho_model: float = RHO_MODEL):  # kg/m^3
-    """Model-scale ``value`` of ``quantity`` → full scale (eqs 83, 84, 87); see :class:`FroudeScaling`."""
+            rho_model: float = RHO_MODEL) -> float | np.ndarray:  # kg/m^3
+    """Model-scale ``value`` of ``quantity`` → full scale (eqs 83, 84, 87).
+
+    Parameters
+    ----------
+    value : float or array-like, SI unit of ``quantity`` (m, s, kg, rad/s, ...)
+    quantity : str
+        One of :data:`QUANTITIES` (``"length"``, ``"period"``, ``"mass"``, ``"angular_velocity"``, ...).
+    scale : float, -
+        λ (eq 83).
+    rho_full, rho_model : float, kg/m^3
+        Water densities at full and model scale (eq 84).
+    """
     return FroudeScaling(scale=scale, rho_full=rho_full, rho_model=rho_model).to_full(value, quantity)
 
 
 def to_model(value, quantity: str, *, scale: float = LAMBDA,  # -
              rho_full: float = RHO_FULL,  # kg/m^3
-             rho_model: float = RHO_MODEL):  # kg/m^3
-    """Full-scale ``value`` of ``quantity`` → model scale (eqs 83, 84, 87); see :class:`FroudeScaling`."""
+             rho_model: float = RHO_MODEL) -> float | np.ndarray:  # kg/m^3
+    """Full-scale ``value`` of ``quantity`` → model scale (eqs 83, 84, 87); parameters as :func:`to_full`."""
     return FroudeScaling(scale=scale, rho_full=rho_full, rho_model=rho_model).to_model(value, quantity)
 
 
-def deep_water_wavelength(period, *, g: float = G):  # m/s^2
+def deep_water_wavelength(period, *, g: float = G) -> float | np.ndarray:  # m/s^2
     """Deep-water wave length L = g T² / (2π) (linear dispersion, kh → ∞).
 
     Parameters
