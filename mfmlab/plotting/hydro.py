@@ -40,7 +40,7 @@ def plot_test_vs_moses(table: int) -> Figure:
 
 
 def plot_deviation_check(comparison: pd.DataFrame) -> Figure:
-    """Printed vs recomputed deviation (Tables 7–21), with the line of agreement and ±1 % bands."""
+    """Printed vs recomputed deviation (Tables 7–21) with the line of agreement; beyond-rounding rows as red crosses."""
     fig, ax = _figure(5.0, 4.5)
     ok = ~comparison["beyond_rounding"]
     ax.scatter(comparison.loc[ok, "deviation_pct_recomputed"], comparison.loc[ok, "deviation_pct"], s=14,
