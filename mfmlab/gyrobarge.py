@@ -193,6 +193,27 @@ class GyroBarge:
                    law=law, gyro_mass=GYRO_MASS_MODEL * mass_f if gyro_mass is None else gyro_mass,
                    gyro_offsets=offsets, seakeeping=sk)
 
+    def parameters(self) -> "pd.DataFrame":
+        """Every parameter with its unit and source, as a DataFrame indexed by ``parameter``."""
+        import pandas as pd
+
+        a, c = self.rotor_inertia
+        rows = [("J1 barge (roll)", self.barge_inertia[0, 0], "kg·m²", "eq 107 (read as kg·m²)"),
+                ("J2 barge (pitch)", self.barge_inertia[1, 1], "kg·m²", "eq 107"),
+                ("J3 barge (yaw)", self.barge_inertia[2, 2], "kg·m²", "eq 107"),
+                ("J gimbal (each axis)", self.gimbal_inertia[1], "kg·m²", "eq 106, spherical (eq 90)"),
+                ("J3 rotor (spin)", c, "kg·m²", "eq 106"), ("J1 = J2 rotor", a, "kg·m²", "thin disk, eq 89"),
+                ("rotor speed ψ̇3", self.rotor_speed, "rad/s", "section 10.1"),
+                ("gimbal law", repr(self.law), "-", "eq 108"),
+                ("gyro 2 mirrored", self.mirror, "-", "φ4 = −φ2, ψ̇5 = −ψ̇3 (docs/conventions.md)")]
+        if self.seakeeping is not None:
+            rows[:3] = [(n, v, u, f"{self.seakeeping.lc} {self.seakeeping.scale} scale (mfmlab.seakeeping)")
+                        for n, v, u, _ in rows[:3]]
+            rows += [("gyro mass (each)", self.gyro_mass, "kg", "assumed"),
+                     ("gyro 1 offset from G", tuple(self.gyro_offsets[0]), "m", "assumed"),
+                     ("gyro 2 offset from G", tuple(self.gyro_offsets[1]), "m", "assumed")]
+        return pd.DataFrame(rows, columns=["parameter", "value", "unit", "source"]).set_index("parameter")
+
     def replace(self, **changes) -> "GyroBarge":
         """A copy with some parameters changed (``dataclasses.replace``)."""
         return dataclasses.replace(self, **changes)

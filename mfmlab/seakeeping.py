@@ -234,6 +234,22 @@ class Seakeeping:
                "damping_ratio": "Table 3 test 16, b = −0.724 1/s read as the decay exponent"}
         return cls(disp, gm_t, gm_l, I44, I55, I66, T, zeta, b2, waves, lc, scale, src, float(b.beam))
 
+    def summary(self) -> "pd.DataFrame":
+        """The floating terms with unit and source, a DataFrame indexed by ``quantity``."""
+        import pandas as pd
+
+        s = self.sources
+        rows = [("displacement", self.displacement, "kg", s.get("displacement", s.get("hydrostatics", ""))),
+                ("GM_T", self.gm_t, "m", s.get("gm_t", "hydrostatics (eq 82)")),
+                ("GM_L", self.gm_l, "m", s.get("gm_l", "")),
+                ("roll inertia I44", self.roll_inertia, "kg·m²", s.get("roll_inertia", s.get("inertia", ""))),
+                ("natural roll period", self.natural_period, "s", s.get("natural_period", "")),
+                ("roll stiffness Δ g GM_T", self.roll_stiffness, "N·m/rad", "eq 81"),
+                ("damping ratio ζ", self.damping_ratio, "-", "Table 3 test 16, b = −0.724 1/s as decay exponent"),
+                ("quadratic damping B2", self.quadratic_damping, "N·m·s²/rad²", "0: not separable from Table 3"),
+                ("waves", repr(self.waves), "-", "wave-slope moment, long-crested")]
+        return pd.DataFrame(rows, columns=["quantity", "value", "unit", "source"]).set_index("quantity")
+
     @property
     def roll_stiffness(self) -> float:
         """Δ g GM_T, N·m/rad (eq 81's restoring coefficient)."""

@@ -14,7 +14,6 @@ Stable hooks for the browser tests: slider ``description``\\ s "Rotor speed [rad
 """
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping
 
 import numpy as np
@@ -110,13 +109,10 @@ def update_stabiliser(values: Mapping | None = None) -> Figure:
 
 # --- widgets --------------------------------------------------------------------------------
 def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
-    """Render a Figure with the Agg backend to PNG bytes."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    """Render a Figure with the Agg backend to PNG bytes (dpi: dots per inch)."""
+    from mfmlab.plotting import figure_to_png
 
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return figure_to_png(fig, dpi=dpi)
 
 
 def _explorer(keys, defaults, draw):

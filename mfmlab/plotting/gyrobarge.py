@@ -15,7 +15,8 @@ from matplotlib.figure import Figure
 if TYPE_CHECKING:  # pragma: no cover
     from mfmlab.gyro.run import Run
 
-__all__ = ["plot_rates", "plot_angles", "plot_study", "plot_roll_comparison", "animate", "barge_geometry"]
+__all__ = ["plot_rates", "plot_angles", "plot_study", "plot_roll_comparison", "plot_convergence", "animate",
+           "barge_geometry"]
 
 
 def _fig_ax(ax, figsize=(7.0, 3.6)):
@@ -78,6 +79,20 @@ def plot_study(table: pd.DataFrame, *, x: str, y: str, hue: str | None = None, a
     ax.grid(True, alpha=0.3)
     if hue:
         ax.legend()
+    return fig
+
+
+def plot_convergence(table: pd.DataFrame, *, ax=None, title: str | None = None) -> Figure:
+    """Error against dt on log-log axes (a ``convergence_study`` table), with a dt⁴ guide line."""
+    fig, ax = _fig_ax(ax)
+    dt = table.index.to_numpy()
+    ax.loglog(dt, table["error"], "o-", label=f"RK4 + exp map (slope {table.attrs.get('slope', float('nan')):.2f})")
+    ax.loglog(dt, table["error"].iloc[-1] * (dt / dt[-1]) ** 4, "k--", lw=0.8, label="∝ dt⁴")
+    ax.set_xlabel("dt [s]")
+    ax.set_ylabel("max error vs DOP853")
+    ax.set_title(title or "Convergence of the integrator")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
     return fig
 
 
