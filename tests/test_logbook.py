@@ -308,3 +308,22 @@ def test_rig_runs_from_threads_share_one_auto_session(tmp_path):
         runs = lb.runs()
         assert sorted(runs["rig_program"]) == list(range(8)) and runs["raw_sha256"].is_unique
         assert list(lb.sessions()["n_runs"]) == [8]
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(operator="", tank="HVL"), "operator"),
+    (dict(operator="A", tank="HVL", date="20/04/2017"), "date"),
+])
+def test_session_validation(lb, kwargs, field):
+    """A session needs an operator, a tank and an ISO date; the error names the field."""
+    with pytest.raises(LogbookValidationError, match=rf"^{field}:"):
+        lb.new_session(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(lc="LC0", draft=-0.1), "draft"), (dict(lc="LC0", gm="abc"), "gm"), (dict(lc="LC0", ballast=-1.0), "ballast"),
+])
+def test_configuration_validation(lb, kwargs, field):
+    """Draft (m) and GM (m) must be positive, ballast (kg) non-negative; the error names the field."""
+    with pytest.raises(LogbookValidationError, match=rf"^{field}:"):
+        lb.configuration(**kwargs)

@@ -27,7 +27,7 @@ from mfmlab.logbook.maintenance import MaintenanceMixin
 from mfmlab.logbook.migrations import create_schema, migrate, now_utc, read_version
 from mfmlab.logbook.raw import RawStore, sha256_file
 from mfmlab.logbook.schema import metadata_v2
-from mfmlab.logbook.validate import _csv_info, check_rate, inspect_raw, validate_meta
+from mfmlab.logbook.validate import _csv_info, check_date, check_rate, inspect_raw, optional_positive, validate_meta
 
 __all__ = ["Logbook"]
 
@@ -64,10 +64,20 @@ class Logbook(MaintenanceMixin):
     @classmethod
     def init(cls, target: str | os.PathLike | None = None, *, raw_dir: str | os.PathLike | None = None,
              busy_timeout: float = 5.0) -> "Logbook":  # s
-        """Create an empty logbook (a directory, a sqlite:/// file or a postgresql:// URL) and open it.
+        """Create an empty logbook and open it.
 
-        For PostgreSQL give the shared raw-store directory (``raw_dir=`` or ``?raw_dir=`` in the
-        URL); it is recorded in the database. Raises :class:`LogbookError` if one exists already.
+        Parameters
+        ----------
+        target : path or str, optional
+            A directory (``DIR/logbook.sqlite`` + ``DIR/raw/``), ``sqlite:///FILE`` or
+            ``postgresql://USER@HOST/DB``; ``None``: ``$MFMLAB_LOGBOOK``, else ``./logbook``.
+        raw_dir : path, optional
+            Raw-store directory; required for PostgreSQL (or ``?raw_dir=`` in the URL), where it
+            is recorded in the database so later ``open`` calls find it.
+        busy_timeout : float, s
+            How long a writer waits for another writer's lock before :class:`LogbookBusy`.
+
+        Raises :class:`LogbookError` if a logbook exists there already.
         """
         loc = locate(target, raw_dir)
         if loc.sqlite_file is not None:
@@ -139,8 +149,17 @@ class Logbook(MaintenanceMixin):
 
     # -- sessions and configurations -----------------------------------------------------------
     def new_session(self, *, operator: str, tank: str, date: str | _dt.date | None = None, notes: str = "") -> int:
-        """Start a test session; return its id. ``date`` is ``YYYY-MM-DD`` (default: today, UTC)."""
-        day = _check_date(date)
+        """Start a test session; return its id.
+
+        Parameters
+        ----------
+        operator, tank : str
+            Who ran the tests, and where (non-empty).
+        date : str or datetime.date, optional
+            ``YYYY-MM-DD``; default today (UTC).
+        notes : str
+        """
+        day = check_date(date)
         for name, value in (("operator", operator), ("tank", tank)):
             if not isinstance(value, str) or not value.strip():
                 raise LogbookValidationError(f"{name}: give a non-empty name (got {value!r})")
@@ -162,8 +181,8 @@ class Logbook(MaintenanceMixin):
                       ballast: float | None = None, conn: Any = None) -> int:  # kg
         """Id of the model configuration (loading condition, draft m, GM m, ballast kg), created if new."""
         meta = validate_meta(kind="decay", lc=lc, heading=None)
-        vals = {"lc": meta.lc, "draft_m": _opt_float("draft", draft), "gm_m": _opt_float("gm", gm),
-                "ballast_kg": _opt_float("ballast", ballast, allow_zero=True)}
+        vals = {"lc": meta.lc, "draft_m": optional_positive("draft", draft), "gm_m": optional_positive("gm", gm),
+                "ballast_kg": optional_positive("ballast", ballast, allow_zero=True)}
         if conn is None:
             with self._db.write("new configuration") as c:
                 return self.configuration(lc=lc, draft=draft, gm=gm, ballast=ballast, conn=c)
@@ -192,6 +211,35 @@ class Logbook(MaintenanceMixin):
                    ballast: float | None = None,  # kg
                    notes: str = "", on_duplicate: str = "error") -> int:
         """Import one raw file as a run; return the run id.
+
+        Parameters
+        ----------
+        path : path
+            A QTM 6D export (``.tsv``, read with :func:`mfmlab.io.qtm.read_qtm`) or a CSV file with
+            a time column ``t`` in s.
+        kind : {"decay", "regular", "irregular", "rig"}
+        lc : {"LC0", "LC1", "LC2"}
+            Loading condition (thesis §9); required except for rig runs.
+        heading : {"DIR1", "DIR2", "DIR3"}, optional
+            Mooring direction; required for regular and irregular runs.
+        session : int, optional
+            Session id; default: the latest session.
+        wave_height : float, m
+            H (regular) or Hs (irregular); positive.
+        wave_period : float, s
+            T (regular) or Tp (irregular); positive.
+        return_period : float, yr, optional
+            Return period of the sea state (irregular runs; Tables 1–2: 10 and 50).
+        repeat : int
+            Repeat number of the same condition (1, 2, …).
+        rate : float, Hz, optional
+            Declared sampling rate; must equal the file's (relative tolerance 1e-6).
+        draft, gm : float, m, optional
+            Model draft and metacentric height of the configuration.
+        ballast : float, kg, optional
+            Ballast mass of the configuration.
+        notes : str
+        on_duplicate : {"error", "skip"}
 
         The file is validated (metadata, readable format, sampling rate equal to ``rate`` if
         given), stored read-only under its SHA-256, then the run row is inserted in one
@@ -228,7 +276,20 @@ class Logbook(MaintenanceMixin):
 
     def record_rig_run(self, data: pd.DataFrame, *, program: int | None, url: str, firmware: str = "",
                        notes: str = "", session: int | None = None) -> int:
-        """Log a gyro-rig recording (a DataFrame indexed by time ``t`` in s) as a run of kind ``rig``.
+        """Log a gyro-rig recording as a run of kind ``rig``; return the run id.
+
+        Parameters
+        ----------
+        data : pandas.DataFrame
+            The recording, indexed by time ``t`` in s (or with a column ``t``), evenly sampled.
+        program : int or None
+            The rig program that ran (``None``: manual).
+        url : str
+            Where the rig was reached (``mfmrig://…``, ``simavr://…``, a serial port).
+        firmware : str
+            Firmware version string reported by the rig.
+        notes : str
+        session : int, optional
 
         The DataFrame is stored as a CSV raw file. Without ``session`` the latest session is used;
         if there is none, one is opened for today (operator: the login name, tank: "gyro rig").
@@ -286,7 +347,7 @@ class Logbook(MaintenanceMixin):
         if session is None:
             sid = conn.execute(select(func.max(s.c.id))).scalar()
             if sid is None and auto is not None:  # inside the write transaction: no race between writers
-                row = {**auto, "date": _check_date(None), "created_at": now_utc()}
+                row = {**auto, "date": check_date(None), "created_at": now_utc()}
                 return int(conn.execute(s.insert().returning(s.c.id), row).scalar_one())
             if sid is None:
                 raise LogbookValidationError("session: the logbook has no session yet; create one first "
@@ -338,23 +399,3 @@ class Logbook(MaintenanceMixin):
                              .values(status="rejected", reject_reason=reason.strip())).rowcount
             if n != 1:
                 raise UnknownRunError(f"run: no run {run_id} in {self.location}; see `mfmlab log list`")
-
-
-def _check_date(date: str | _dt.date | None) -> str:
-    if date is None:
-        return _dt.datetime.now(_dt.timezone.utc).date().isoformat()
-    if isinstance(date, _dt.date):
-        return date.isoformat()
-    try:
-        return _dt.date.fromisoformat(str(date)).isoformat()
-    except ValueError:
-        raise LogbookValidationError(f"date: {date!r} is not a date; write it as YYYY-MM-DD") from None
-
-
-def _opt_float(name: str, value: float | None, allow_zero: bool = False) -> float | None:
-    if value is None:
-        return None
-    v = float(value)
-    if not (v >= 0 if allow_zero else v > 0) or v != v:
-        raise LogbookValidationError(f"{name}: {value!r} must be {'non-negative' if allow_zero else 'positive'}")
-    return v

@@ -5,6 +5,7 @@ field (or file) and says what to fix; nothing is silently corrected or dropped.
 """
 from __future__ import annotations
 
+import datetime as _dt
 import math
 import os
 from dataclasses import dataclass
@@ -16,7 +17,7 @@ import pandas as pd
 from mfmlab.logbook.errors import LogbookValidationError
 from mfmlab.logbook.schema import HEADINGS, KINDS, LOADING_CONDITIONS
 
-__all__ = ["RunMeta", "RawInfo", "validate_meta", "inspect_raw", "check_rate", "RATE_RTOL"]
+__all__ = ["RunMeta", "RawInfo", "validate_meta", "inspect_raw", "check_rate", "check_date", "optional_positive", "RATE_RTOL"]
 
 RATE_RTOL = 1e-6  # relative tolerance between the declared and the file's sampling rate
 
@@ -153,3 +154,30 @@ def check_rate(declared: float | None, info: RawInfo, source: str) -> float:
             "fix --rate (or leave it out to take the file's)"
         )
     return info.rate
+
+
+def check_date(date: str | _dt.date | None) -> str:
+    """A session date as ``YYYY-MM-DD`` (``None``: today, UTC)."""
+    if date is None:
+        return _dt.datetime.now(_dt.timezone.utc).date().isoformat()
+    if isinstance(date, _dt.datetime):
+        return date.date().isoformat()
+    if isinstance(date, _dt.date):
+        return date.isoformat()
+    try:
+        return _dt.date.fromisoformat(str(date)).isoformat()
+    except ValueError:
+        raise LogbookValidationError(f"date: {date!r} is not a date; write it as YYYY-MM-DD") from None
+
+
+def optional_positive(name: str, value: float | None, allow_zero: bool = False) -> float | None:
+    """``value`` as a float if positive (or zero when ``allow_zero``); ``None`` passes through."""
+    if value is None:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise LogbookValidationError(f"{name}: {value!r} is not a number") from None
+    if not (v >= 0 if allow_zero else v > 0) or v != v:
+        raise LogbookValidationError(f"{name}: {value!r} must be {'non-negative' if allow_zero else 'positive'}")
+    return v
