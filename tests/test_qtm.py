@@ -248,3 +248,16 @@ def test_parser_matches_pandas_on_a_large_file(tmp_path):
     ref = pd.read_csv(p, sep="\t", skiprows=10)
     assert np.array_equal(rec.body().x.values, ref["barge X"].values * 1e-3)
     assert np.array_equal(rec.body().roll.values, ref["Roll"].values * (np.pi / 180))
+
+
+def test_fill_gaps_cubic_follows_a_crest():
+    """A 10-frame gap over the crest of a 1 Hz sine: the cubic fill is within 1 % of the amplitude,
+    the straight line misses by more than 3 %."""
+    t = np.arange(200) / 100.0
+    df = pd.DataFrame({"roll": np.sin(2 * np.pi * t)}, index=pd.Index(t, name="t"))
+    holed = df.copy()
+    holed.iloc[20:30] = np.nan  # around t = 0.25 s, the crest
+    cubic = fill_gaps(holed, max_gap_s=0.2).roll.to_numpy()
+    linear = fill_gaps(holed, max_gap_s=0.2, method="linear").roll.to_numpy()
+    assert np.max(np.abs(cubic - df.roll.to_numpy())) < 0.01
+    assert np.max(np.abs(linear - df.roll.to_numpy())) > 0.03

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, signal, stats
+from scipy import optimize, stats
 
-from mfmlab.hydro.filters import despike, lowpass, sampling_frequency
+from mfmlab.hydro.filters import default_max_gap, despike, dominant_frequency, lowpass, sampling_frequency
 from mfmlab.io.qtm import fill_gaps, read_qtm
 
 __all__ = ["DecayTest", "DecayResult", "DecayError", "interpret_table3", "zeta_from_log_decrement",
@@ -164,24 +164,24 @@ class DecayTest:
         return cls(b[channel].rename(channel), name=name, missing_frames=rec.missing_frames[rec.body_names[0]])
 
     # ------------------------------------------------------------------------------------ analysis
-    def clean(self, *, cutoff_hz: float | None = None, max_gap_s: float = 0.25) -> pd.Series:  # s
-        """Despiked, gap-filled, zero-phase low-passed record (cutoff default: 4 × dominant frequency)."""
+    def clean(self, *, cutoff_hz: float | None = None, max_gap_s: float | None = None) -> pd.Series:  # Hz, s
+        """Despiked, gap-filled (cubic), zero-phase low-passed record.
+
+        Defaults: cutoff 4 × the dominant frequency, longest gap 0.2 of the dominant period.
+        """
         x = self.series.astype(float)
         if len(x) < 16:
             raise DecayError(f"{self.name}: record too short for a decay analysis ({len(x)} samples)")
         x, self._spikes = despike(x)
-        x = fill_gaps(x.to_frame(), max_gap_s=max_gap_s).iloc[:, 0]
+        x = fill_gaps(x.to_frame(), max_gap_s=default_max_gap(x) if max_gap_s is None else max_gap_s).iloc[:, 0]
         fs = sampling_frequency(x)
         if cutoff_hz is None:
-            # dominant frequency of the rate (a held offset before release does not dominate it)
-            f, p = signal.periodogram(np.diff(x.to_numpy()), fs=fs)
-            f_dom = f[1:][np.argmax(p[1:])]
-            cutoff_hz = min(max(4.0 * f_dom, 1.0), 0.4 * fs)
+            cutoff_hz = min(4.0 * dominant_frequency(x), 0.4 * fs)
         return lowpass(x, cutoff_hz=cutoff_hz)
 
     def analyse(self, *, cutoff_hz: float | None = None,  # Hz
                 min_amplitude: float | None = None,  # unit of the record (rad)
-                max_gap_s: float = 0.25,  # s
+                max_gap_s: float | None = None,  # s
                 min_peaks: int = 6) -> DecayResult:
         """Estimate T_n, ζ, δ and the linear/quadratic damping of the free decay.
 
@@ -192,8 +192,9 @@ class DecayTest:
         min_amplitude : float, optional
             Smallest half-cycle amplitude used, in the record's unit (default: 10 × the noise level
             estimated from the high-passed residual, at least 2 % of the largest amplitude).
-        max_gap_s : float, s
-            Longest gap of missing frames that is interpolated (longer gaps raise).
+        max_gap_s : float, s, optional
+            Longest gap of missing frames that is interpolated (longer gaps raise); default 0.2 of
+            the dominant period.
         min_peaks : int
             Minimum number of extrema (after the release) needed.
         """

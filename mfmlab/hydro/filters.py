@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
-__all__ = ["lowpass", "despike", "sampling_frequency"]
+__all__ = ["lowpass", "despike", "sampling_frequency", "dominant_frequency", "default_max_gap"]
 
 
 def sampling_frequency(x: pd.Series | pd.DataFrame) -> float:
@@ -25,6 +25,28 @@ def sampling_frequency(x: pd.Series | pd.DataFrame) -> float:
     if not dt > 0:
         raise ValueError("time index must increase (t in s)")
     return 1.0 / dt
+
+
+def dominant_frequency(x: pd.Series) -> float:
+    """Dominant frequency in Hz of a motion record: the periodogram peak of its rate.
+
+    The rate (first difference) is used so that a held offset or slow drift does not dominate;
+    NaN samples are bridged linearly for this estimate only.
+    """
+    fs = sampling_frequency(x)
+    y = x.to_numpy(dtype=float)
+    ok = np.isfinite(y)
+    if ok.sum() < 8:
+        raise ValueError(f"record too short: {int(ok.sum())} valid samples, no dominant frequency")
+    t = np.arange(len(y))
+    y = np.interp(t, t[ok], y[ok])
+    f, p = signal.periodogram(np.diff(y), fs=fs)
+    return float(f[1:][np.argmax(p[1:])])
+
+
+def default_max_gap(x: pd.Series) -> float:
+    """Default longest gap to interpolate, in s: 0.2 of the dominant period (the same at model and full scale)."""
+    return 0.2 / dominant_frequency(x)
 
 
 def lowpass(x: pd.Series, *, cutoff_hz: float, order: int = 4) -> pd.Series:

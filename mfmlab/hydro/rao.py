@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, signal
 
-from mfmlab.hydro.filters import despike, sampling_frequency
+from mfmlab.hydro.filters import default_max_gap, despike, sampling_frequency
 from mfmlab.io.qtm import fill_gaps, read_qtm
 
 __all__ = ["first_harmonic", "wave_frequency", "rao_point", "rao_from_runs", "rao_from_directory",
@@ -52,6 +52,13 @@ def first_harmonic(x: pd.Series, *, frequency_hz: float, drift: bool = True) -> 
     drift : bool
         Fit a linear drift c1 t as well as the offset c0.
     """
+    coef, _ = _lsq(x, frequency_hz, drift)
+    a1, b1 = coef[1], coef[2]
+    return complex(a1, -b1)  # X = a1 − i b1 for x = Re{X e^{iωt}}
+
+
+def _lsq(x: pd.Series, frequency_hz: float, drift: bool) -> tuple[np.ndarray, float]:
+    """Least squares x ≈ c0 + a1 cos ωt + b1 sin ωt [+ c1 t]: coefficients and residual sum of squares."""
     t = np.asarray(x.index, dtype=float)
     y = x.to_numpy(dtype=float)
     ok = np.isfinite(y)
@@ -61,20 +68,20 @@ def first_harmonic(x: pd.Series, *, frequency_hz: float, drift: bool = True) -> 
         raise RAOError(f"first_harmonic: the record holds {len(t)} samples over {(t[-1] - t[0]) if len(t) else 0:.2f} s, "
                        f"fewer than 2 periods of {1 / frequency_hz:.3f} s; use a longer steady window")
     cols = [np.ones_like(t), np.cos(w * t), np.sin(w * t)] + ([t - t.mean()] if drift else [])
-    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
-    a1, b1 = coef[1], coef[2]
-    return complex(a1, -b1)  # X = a1 − i b1 for x = Re{X e^{iωt}}
+    A = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    return coef, float(np.sum((y - A @ coef) ** 2))
 
 
 def wave_frequency(eta: pd.Series) -> float:
-    """Frequency in Hz of a regular wave record: the periodogram peak refined by maximising the
-    first-harmonic amplitude (resolution far below 1/T of the record)."""
+    """Frequency in Hz of a regular wave record: the periodogram peak refined by minimising the
+    residual of the first-harmonic least-squares fit (resolution far below 1/T of the record)."""
     fs = sampling_frequency(eta)
     y = eta.to_numpy(dtype=float)
     f, p = signal.periodogram(y - np.nanmean(y), fs=fs)
     k = int(np.argmax(p[1:])) + 1
     df = f[1] - f[0]
-    res = optimize.minimize_scalar(lambda ff: -abs(first_harmonic(eta, frequency_hz=ff, drift=False)),
+    res = optimize.minimize_scalar(lambda ff: _lsq(eta, ff, False)[1],
                                    bounds=(max(f[k] - df, df / 2), f[k] + df), method="bounded",
                                    options={"xatol": 1e-7})
     return float(res.x)
@@ -82,7 +89,7 @@ def wave_frequency(eta: pd.Series) -> float:
 
 def rao_point(motion: pd.Series, *, period_s: float | None = None, wave: pd.Series | None = None,
               wave_amplitude_m: float | None = None, skip_s: float | None = None,  # s
-              max_gap_s: float = 0.25) -> dict:  # s
+              max_gap_s: float | None = None) -> dict:  # s
     """One RAO point from a regular-wave run.
 
     Parameters
@@ -97,8 +104,8 @@ def rao_point(motion: pd.Series, *, period_s: float | None = None, wave: pd.Seri
         Nominal wave amplitude (phase reference η = a cos ωt at t = 0) when there is no probe record.
     skip_s : float, s, optional
         Ramp-up to leave out; default 20 % of the record.
-    max_gap_s : float, s
-        Longest gap of lost frames interpolated before the fit.
+    max_gap_s : float, s, optional
+        Longest gap of lost frames interpolated before the fit (default 0.2 of the dominant period).
 
     Returns
     -------
@@ -111,7 +118,7 @@ def rao_point(motion: pd.Series, *, period_s: float | None = None, wave: pd.Seri
     if wave is None and period_s is None:
         raise RAOError("rao_point: without a wave-probe record the wave period_s is needed")
     x, _ = despike(motion.astype(float))
-    x = fill_gaps(x.to_frame(), max_gap_s=max_gap_s).iloc[:, 0]
+    x = fill_gaps(x.to_frame(), max_gap_s=default_max_gap(x) if max_gap_s is None else max_gap_s).iloc[:, 0]
     t0 = x.index[0] + (0.2 * (x.index[-1] - x.index[0]) if skip_s is None else skip_s)
     x = x.loc[t0:]
     freq = 1.0 / period_s if period_s is not None else wave_frequency(wave.loc[t0:])

@@ -15,8 +15,10 @@ Irregular-wave synthesis (:func:`synthesize`) sums harmonics at the frequencies 
 **deterministic amplitudes a_k = √(2 S(f_k) Δf_k) and random phases** (seeded): the method of
 tank wave makers, which reproduces the target m0 exactly over one repeat period T = 1/Δf. The
 alternative, Rayleigh-distributed random amplitudes (``random_amplitudes=True``), gives a true
-Gaussian process whose sample m0 scatters with a relative standard deviation of 1/√N for N
-components (so Hs scatters by about 1/(2√N)).
+Gaussian process whose sample m0 scatters with a relative standard deviation of 1/√N_eff,
+N_eff = (Σ S_kΔf)² / Σ (S_kΔf)² (N for a flat spectrum, far fewer for a peaked JONSWAP), so Hs
+scatters by 1/(2√N_eff). A *measured* Hs from a record of about N waves has a comparable
+sampling error, of order 1/(2√N) for a broad-banded sea (a few % for the 40–60 waves of a short tank run).
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ from scipy import optimize, signal
 __all__ = [
     "pierson_moskowitz", "jonswap", "spectral_moment", "hs_from_spectrum", "tp_from_spectrum",
     "tz_from_spectrum", "response_spectrum", "record_spectrum", "significant_value",
-    "highest_third_mean", "synthesize", "fit_jonswap", "to_omega_spectrum",
+    "highest_third_mean", "synthesize", "fit_jonswap", "to_omega_spectrum", "motion_statistics",
 ]
 
 G = 9.81  # m/s^2
@@ -294,3 +296,52 @@ def _series(x, fs):
     if len(x) < 8:
         raise ValueError(f"record too short for a spectrum: {len(x)} samples")
     return x, float(fs)
+
+
+def motion_statistics(x: pd.Series, *, cutoff_hz: float | None = None,  # Hz
+                      max_gap_s: float | None = None,  # s
+                      min_cycles: float = 10.0) -> dict[str, float]:
+    """1/3-significant value (4√m0, eq 88) of a motion, its rate and its acceleration.
+
+    The record is despiked, short gaps are interpolated (:func:`mfmlab.io.qtm.fill_gaps`), it is
+    low-passed with a zero-phase 4th-order Butterworth (thesis section 9.1.2; default cutoff
+    4 × the dominant frequency of the rate) and detrended (linear); rate and acceleration are
+    central differences of the filtered record.
+
+    Parameters
+    ----------
+    x : pandas.Series
+        Motion indexed by ``t`` in s (rad or m).
+    cutoff_hz : float, Hz, optional
+    max_gap_s : float, s, optional
+        Longest gap of lost frames that is interpolated (default 0.2 of the dominant period).
+    min_cycles : float
+        The record must span at least this many periods of the dominant frequency.
+
+    Returns
+    -------
+    dict
+        ``value_sig``, ``rate_sig``, ``acc_sig`` (unit, unit/s, unit/s²), ``dominant_frequency_hz``,
+        ``duration_s``, ``spikes_removed``, ``missing_frames``.
+    """
+    from mfmlab.hydro.filters import default_max_gap, despike, lowpass, sampling_frequency
+    from mfmlab.io.qtm import fill_gaps
+
+    missing = int(x.isna().sum())
+    y, spikes = despike(x.astype(float))
+    y = fill_gaps(y.to_frame(), max_gap_s=default_max_gap(y) if max_gap_s is None else max_gap_s).iloc[:, 0]
+    fs = sampling_frequency(y)
+    f, p = signal.periodogram(np.diff(y.to_numpy()), fs=fs)
+    f_dom = float(f[1:][np.argmax(p[1:])])
+    duration = float(y.index[-1] - y.index[0])
+    if duration * f_dom < min_cycles:
+        raise ValueError(f"record too short for 1/3-significant values: {duration:.1f} s spans "
+                         f"{duration * f_dom:.1f} periods of the dominant {f_dom:.3g} Hz, fewer than min_cycles={min_cycles:g}")
+    cut = cutoff_hz if cutoff_hz is not None else min(4.0 * f_dom, 0.4 * fs)
+    y = lowpass(y, cutoff_hz=cut)
+    v = signal.detrend(y.to_numpy(), type="linear")
+    rate = np.gradient(v, 1.0 / fs)
+    acc = np.gradient(rate, 1.0 / fs)
+    return {"value_sig": significant_value(v, fs=fs), "rate_sig": significant_value(rate, fs=fs),
+            "acc_sig": significant_value(acc, fs=fs), "dominant_frequency_hz": f_dom, "cutoff_hz": cut,
+            "duration_s": duration, "spikes_removed": int(len(spikes)), "missing_frames": missing}

@@ -564,11 +564,13 @@ def write_qtm(path: str | Path, record_or_df: QTMRecord | pd.DataFrame, *, frequ
 
 
 # ------------------------------------------------------------------------------------------- gaps
-def fill_gaps(df: pd.DataFrame, *, max_gap_s: float) -> pd.DataFrame:
+def fill_gaps(df: pd.DataFrame, *, max_gap_s: float, method: str = "cubic") -> pd.DataFrame:
     """Interpolate gaps (NaN runs) of at most ``max_gap_s``; raise on a longer one.
 
-    The explicit repair step after :func:`read_qtm` (which never fills anything). Interpolation is
-    linear in time, column by column.
+    The explicit repair step after :func:`read_qtm` (which never fills anything), column by
+    column. ``method="cubic"`` (default) fills each gap with the cubic through the two good samples
+    on either side (it follows the curvature of an oscillation, where a straight line cuts the
+    crest); ``"linear"`` joins the two neighbours with a straight line.
 
     Parameters
     ----------
@@ -576,6 +578,7 @@ def fill_gaps(df: pd.DataFrame, *, max_gap_s: float) -> pd.DataFrame:
         Indexed by time ``t`` in s (a :meth:`QTMRecord.body` frame or :attr:`QTMRecord.data`).
     max_gap_s : float, s
         Longest gap to bridge, measured as (number of missing frames) × (median time step).
+    method : {"cubic", "linear"}
 
     Returns
     -------
@@ -590,6 +593,8 @@ def fill_gaps(df: pd.DataFrame, *, max_gap_s: float) -> pd.DataFrame:
     """
     if max_gap_s < 0:
         raise ValueError(f"fill_gaps: max_gap_s must be >= 0 s, got {max_gap_s}")
+    if method not in ("cubic", "linear"):
+        raise ValueError(f"fill_gaps: method must be 'cubic' or 'linear', got {method!r}")
     t = np.asarray(df.index, dtype=float)
     if len(t) < 2:
         return df.copy()
@@ -612,5 +617,25 @@ def fill_gaps(df: pd.DataFrame, *, max_gap_s: float) -> pd.DataFrame:
                 raise QTMGapError(f"fill_gaps: column {col}: gap of {b - a} frames ({length:.3f} s) at "
                                   f"t = {t[a]:.3f} s is longer than max_gap_s = {max_gap_s} s")
         good = ~bad
-        out[col] = np.where(bad, np.interp(t, t[good], y[good]), y)
+        filled = np.where(bad, np.interp(t, t[good], y[good]), y)
+        if method == "cubic":
+            for a, b in zip(starts, stops):
+                idx = [a - 2, a - 1, b, b + 1]
+                if idx[0] < 0 or idx[-1] >= len(y) or bad[idx].any():
+                    continue  # too close to another gap or an end: keep the straight line
+                tt, yy = t[idx], y[idx]
+                filled[a:b] = _lagrange(tt, yy, t[a:b])
+        out[col] = filled
+    return out
+
+
+def _lagrange(tk: np.ndarray, yk: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The polynomial through the points (tk, yk), evaluated at t (Lagrange form, 4 points: a cubic)."""
+    out = np.zeros_like(t)
+    for j in range(len(tk)):
+        lj = np.ones_like(t)
+        for m in range(len(tk)):
+            if m != j:
+                lj *= (t - tk[m]) / (tk[j] - tk[m])
+        out += yk[j] * lj
     return out

@@ -1,0 +1,132 @@
+"""``mfmlab decay | stats | rao``: tank-data processing from the command line.
+
+* ``mfmlab decay FILE.tsv [--body NAME] [--channel roll] [--json]``: natural period, damping
+  ratio, log decrement, number of extrema used and missing frames of a decay test
+  (:class:`mfmlab.hydro.decay.DecayTest`).
+* ``mfmlab stats FILE.tsv [--body NAME] [--json]``: 1/3-significant (4√m0, eq 88) roll angle,
+  rate and acceleration of an irregular-wave run (:func:`mfmlab.hydro.waves.motion_statistics`).
+* ``mfmlab rao DIR [--channel roll] [--json]``: the RAO table of a folder of regular-wave runs
+  (:func:`mfmlab.hydro.rao.rao_from_directory`). Each run needs ``NAME.tsv`` (QTM 6D export) and a
+  sidecar ``NAME.json`` with ``"kind": "regular"``, ``"body"`` and ``"wave": {"period_s",
+  "amplitude_m"}``; a wave-probe record ``NAME_wave.tsv`` (columns ``t``, ``eta_m``) is used for the
+  amplitude and phase when present (``--no-probe`` ignores it).
+
+Errors (bad file, bad sidecar, record too short) print one line naming the file/line/field on
+stderr and exit with status 1.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+__all__ = ["register", "run_decay", "run_stats", "run_rao"]
+
+
+def register(subparsers) -> None:
+    """Add the ``decay``, ``stats`` and ``rao`` sub-commands (called by :mod:`mfmlab.cli`)."""
+    p = subparsers.add_parser("decay", help="natural period and damping of a QTM decay-test export",
+                              description="Natural period, damping ratio and log decrement of a roll decay test.")
+    p.add_argument("file", help="QTM 6D TSV export (.tsv)")
+    p.add_argument("--body", default=None, help="body name (default: the only body in the file)")
+    p.add_argument("--channel", default="roll", choices=["roll", "pitch", "yaw", "x", "y", "z"])
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.set_defaults(func=run_decay)
+
+    p = subparsers.add_parser("stats", help="1/3-significant roll angle, rate and acceleration of a run",
+                              description="1/3-significant values x_1/3 = 4 sqrt(m0) (thesis eq 88).")
+    p.add_argument("file", help="QTM 6D TSV export (.tsv)")
+    p.add_argument("--body", default=None, help="body name (default: the only body in the file)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.set_defaults(func=run_stats)
+
+    p = subparsers.add_parser("rao", help="RAO table of a folder of regular-wave runs",
+                              description="RAO from regular-wave runs: first harmonic by least squares (eq 86).")
+    p.add_argument("dir", help="folder with NAME.tsv + NAME.json (kind: regular) [+ NAME_wave.tsv]")
+    p.add_argument("--channel", default="roll", choices=["roll", "pitch", "yaw", "x", "y", "z"])
+    p.add_argument("--no-probe", action="store_true", help="use the sidecar's nominal wave, not NAME_wave.tsv")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.set_defaults(func=run_rao)
+
+
+def _fail(cmd: str, exc: BaseException) -> int:
+    msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+    print(f"mfmlab {cmd}: error: {msg}", file=sys.stderr)
+    return 1
+
+
+_ERRORS = (ValueError, KeyError, OSError)
+
+
+def run_decay(args: argparse.Namespace) -> int:
+    """``mfmlab decay``: print the decay analysis of one file; 0 on success, 1 on a data error."""
+    from mfmlab.hydro.decay import DecayTest
+
+    try:
+        res = DecayTest.from_qtm(args.file, body=args.body, channel=args.channel).analyse()
+    except _ERRORS as exc:
+        return _fail("decay", exc)
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return 0
+    lo, hi = res.ci["natural_period_s"]
+    zlo, zhi = res.ci["damping_ratio"]
+    print(f"{args.file}  ({args.channel})")
+    print(f"  natural period T_n   {res.natural_period_s:.4f} s   (95% CI {lo:.4f} … {hi:.4f})")
+    print(f"  damped period T_d    {res.damped_period_s:.4f} s   (Table 3's 'natural period')")
+    print(f"  damping ratio ζ      {res.damping_ratio:.4f}     (95% CI {zlo:.4f} … {zhi:.4f})")
+    print(f"  exponent σ           {res.sigma_per_s:.4f} 1/s (Table 3's 'coefficient of dampening')")
+    print(f"  log decrement δ      {res.log_decrement:.4f}")
+    print(f"  extrema used         {res.n_peaks}")
+    print(f"  missing frames       {res.missing_frames}   spikes removed {res.spikes_removed}")
+    return 0
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    """``mfmlab stats``: print the 1/3-significant roll angle, rate and acceleration (deg, deg/s, deg/s²)."""
+    from mfmlab.hydro.waves import motion_statistics
+    from mfmlab.io.qtm import read_qtm
+
+    try:
+        rec = read_qtm(args.file, body=args.body)
+        st = motion_statistics(rec.body(args.body)["roll"])
+    except _ERRORS as exc:
+        return _fail("stats", exc)
+    d = {"roll_sig_deg": math.degrees(st["value_sig"]), "roll_rate_sig_deg_s": math.degrees(st["rate_sig"]),
+         "roll_acc_sig_deg_s2": math.degrees(st["acc_sig"]), "definition": "4*sqrt(m0) of the record (eq 88)",
+         "duration_s": st["duration_s"], "missing_frames": st["missing_frames"],
+         "spikes_removed": st["spikes_removed"], "cutoff_hz": st["cutoff_hz"]}
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return 0
+    print(f"{args.file}  (1/3-significant values, x_1/3 = 4√m0, eq 88)")
+    print(f"  roll                 {d['roll_sig_deg']:.3f} deg")
+    print(f"  roll rate            {d['roll_rate_sig_deg_s']:.3f} deg/s")
+    print(f"  roll acceleration    {d['roll_acc_sig_deg_s2']:.3f} deg/s²")
+    print(f"  record {d['duration_s']:.1f} s, missing frames {d['missing_frames']}, spikes removed {d['spikes_removed']}")
+    return 0
+
+
+def run_rao(args: argparse.Namespace) -> int:
+    """``mfmlab rao``: print the RAO table of a folder of regular-wave runs and its peak."""
+    from mfmlab.hydro.rao import peak, rao_from_directory
+
+    try:
+        df = rao_from_directory(args.dir, channel=args.channel, use_probe=not args.no_probe)
+    except _ERRORS as exc:
+        return _fail("rao", exc)
+    col = "rao_deg_per_m" if "rao_deg_per_m" in df.columns else "rao_m_per_m"
+    pk = peak(df, column=col)
+    if args.json:
+        rows = df.drop(columns=[c for c in ("rao_rad_per_m",) if c in df.columns]).to_dict(orient="records")
+        print(json.dumps({"channel": args.channel, "runs": rows, "peak": pk}, indent=1))
+        return 0
+    unit = "deg/m" if col == "rao_deg_per_m" else "m/m"
+    print(f"{args.dir}  ({args.channel} RAO, phase re wave probe, e^(+iωt))")
+    print(f"  {'period [s]':>10}  {'RAO [' + unit + ']':>14}  {'phase [deg]':>11}  run")
+    for _, r in df.iterrows():
+        print(f"  {r.period_s:10.4f}  {r[col]:14.3f}  {r.phase_deg:11.2f}  {r['name']}")
+    print(f"  peak: {pk['value']:.3f} {unit} at {pk['period_s']:.3f} s (parabola: {pk['value_fit']:.3f} at {pk['period_fit_s']:.3f} s)")
+    return 0

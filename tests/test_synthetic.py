@@ -1,0 +1,121 @@
+"""The synthetic campaign (mfmlab.synthetic, data/synthetic/): reproducible, and the pipeline recovers its truth."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mfmlab.hydro.decay import DecayTest
+from mfmlab.hydro.rao import rao_from_directory
+from mfmlab.hydro.waves import fit_jonswap, motion_statistics, record_spectrum, significant_value
+from mfmlab.io.qtm import read_qtm
+from mfmlab.synthetic import DEFAULT_SEED, RollModel, write_campaign
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "synthetic"
+
+
+def _side(name: str) -> dict:
+    return json.loads((DATA / name).read_text())
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("campaign")
+    table = write_campaign(out, seed=DEFAULT_SEED)
+    table.to_csv(out / "campaign.csv", index=False, float_format="%.6g", lineterminator="\n")
+    return out, table
+
+
+def test_committed_files_are_exactly_what_the_generator_writes(regenerated):
+    """Regenerating with the recorded seed reproduces every committed file byte for byte."""
+    out, table = regenerated
+    made = sorted(p.name for p in out.iterdir())
+    committed = sorted(p.name for p in DATA.iterdir() if p.name != "README.md")
+    assert made == committed
+    for name in made:
+        assert (out / name).read_bytes() == (DATA / name).read_bytes(), f"data/synthetic/{name} differs"
+    assert len(table) == 12 and set(table.kind) == {"decay", "regular", "irregular"}
+
+
+def test_sidecars_record_generator_seed_and_truth():
+    for side in DATA.glob("*.json"):
+        d = json.loads(side.read_text())
+        assert d["synthetic"] is True and d["generator"] == "mfmlab.synthetic" and "seed" in d
+        assert "synthetic" in d["file"] and d["truth"] and isinstance(d["removed_frames"], list)
+        rec = read_qtm(DATA / d["file"])
+        assert rec.missing_frames["barge"] == len(d["removed_frames"]), side.name
+        lost = rec.frames[rec.missing_mask().to_numpy()]
+        assert sorted(lost.tolist()) == d["removed_frames"], f"{side.name}: NaN frames ≠ removed_frames"
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_decay_runs_recover_tn_and_zeta_within_1pct(k):
+    """Decay runs (noise, drift, spikes, lost frames): T_n and ζ within 1 % of the sidecar truth."""
+    name = f"synthetic_decay_{k:02d}"
+    tr = _side(f"{name}.json")["truth"]
+    r = DecayTest.from_qtm(DATA / f"{name}.tsv").analyse()
+    assert abs(r.natural_period_s / tr["natural_period_s"] - 1) < 0.01
+    assert abs(r.damping_ratio / tr["damping_ratio"] - 1) < 0.01
+    assert r.spikes_removed == len(_side(f"{name}.json")["spike_frames"])
+
+
+def test_regular_runs_recover_rao_within_2pct():
+    """RAO from the 6 regular runs (probe record): |H| within 2 %, phase within 2° of the sidecar truth."""
+    df = rao_from_directory(DATA)
+    assert len(df) == 6
+    for _, r in df.iterrows():
+        tr = _side(r["name"].replace(".tsv", ".json"))["truth"]
+        assert abs(r.rao_deg_per_m / tr["roll_rao_deg_per_m"] - 1) < 0.02, r["name"]
+        assert abs(r.phase_deg - tr["roll_phase_deg"]) < 2.0, r["name"]
+
+
+@pytest.mark.parametrize("k,rp", [(1, 10), (2, 50), (3, 10)])
+def test_irregular_runs_recover_hs_tp_and_roll_stats(k, rp):
+    """Irregular runs: Hs, Tp within 1 % and 4√m0 of roll, rate, acceleration within 2 %.
+
+    Statistical tolerance: the synthesis uses deterministic amplitudes over exactly one repeat period
+    (Δf = 1/T), so the record's m0 has no sampling variability; what is left is probe noise, the
+    truncated tail and filtering. (With Rayleigh amplitudes Hs would scatter by 1/(2√N_eff), ≈ 7 % here.)
+    """
+    name = f"synthetic_irregular_{k:02d}_rp{rp}"
+    side = _side(f"{name}.json")
+    eta = pd.read_csv(DATA / f"{name}_wave.tsv", sep="\t", index_col=0)["eta_m"]
+    hs = significant_value(eta)
+    f, s = record_spectrum(eta)
+    tp = fit_jonswap(f[f > 0.2], s[f > 0.2])["tp"]
+    assert abs(hs / side["wave"]["hs_m"] - 1) < 0.01
+    assert abs(tp / side["wave"]["tp_s"] - 1) < 0.01
+    st = motion_statistics(read_qtm(DATA / f"{name}.tsv").body()["roll"])
+    tr = side["truth"]
+    assert abs(math.degrees(st["value_sig"]) / tr["roll_sig_deg"] - 1) < 0.02
+    assert abs(math.degrees(st["rate_sig"]) / tr["roll_rate_sig_deg_s"] - 1) < 0.02
+    assert abs(math.degrees(st["acc_sig"]) / tr["roll_acc_sig_deg_s2"] - 1) < 0.02
+
+
+def test_full_scale_campaign_is_froude_scaled(tmp_path):
+    """scale='full': times × √27, lengths × 27; the decay analysis gives T_n × √27 and the same ζ (1 %)."""
+    table = write_campaign(tmp_path, seed=5, scale="full", runs=[("decay", {"phi0_deg": 10.0, "duration_s": 10.0})])
+    rec = read_qtm(tmp_path / table.file[0])
+    assert abs(rec.frequency - 100 / math.sqrt(27)) < 1e-3
+    r = DecayTest(rec.body()["roll"]).analyse()
+    m = RollModel()
+    assert abs(r.natural_period_s / (m.tn * math.sqrt(27)) - 1) < 0.01
+    assert abs(r.damping_ratio / m.zeta - 1) < 0.01
+    assert abs(table.natural_period_s[0] / (m.tn * math.sqrt(27)) - 1) < 1e-12
+    with pytest.raises(ValueError, match="scale must be"):
+        write_campaign(tmp_path, seed=1, scale="half")
+
+
+def test_roll_model_closed_forms():
+    """RollModel: RAO at resonance = κ(ω_n²/g)/(2ζ) (1e-12) with phase −90°; decay(0) = φ0, φ̇(0) = 0."""
+    m = RollModel()
+    H = complex(m.rao(1 / m.tn))
+    assert abs(abs(H) - m.kappa * m.omega_n**2 / 9.81 / (2 * m.zeta)) < 1e-12 * abs(H)
+    assert abs(math.degrees(np.angle(H)) + 90) < 1e-9
+    t = np.array([0.0, 1e-6])
+    y = m.decay(t, phi0=0.1)
+    assert abs(y[0] - 0.1) < 1e-15 and abs((y[1] - y[0]) / 1e-6) < 1e-4
