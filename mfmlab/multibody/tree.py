@@ -199,6 +199,19 @@ class BodyTree:
     def n_dof(self) -> int:
         return 6 + len(self.joints())
 
+    def table(self):
+        """The bodies as a DataFrame: parent, joint, axis, offset (m), mass (kg), principal inertias (kg·m²)."""
+        import pandas as pd
+
+        rows = []
+        for b in self.bodies:
+            jt = b.joint
+            rows.append({"body": b.name, "parent": b.parent or "(inertial)", "joint": type(jt).__name__,
+                         "axis": f"e{jt.axis}" if isinstance(jt, Revolute) else "6 DOF",
+                         "offset_m": getattr(jt, "offset", None), "mass_kg": b.mass,
+                         "J1_kgm2": b.inertia[0, 0], "J2_kgm2": b.inertia[1, 1], "J3_kgm2": b.inertia[2, 2]})
+        return pd.DataFrame(rows).set_index("body")
+
     # -- parameters -------------------------------------------------------------------------------------
     def structure(self) -> dict:
         """Everything the symbolic derivation depends on (topology, axes, which entries are zero).
