@@ -36,12 +36,11 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
 
-from mfmlab.hydro.scaling import LAMBDA, RHO_FULL, RHO_MODEL, FroudeScaling
+from mfmlab.hydro.scaling import G, LAMBDA, RHO_FULL, RHO_MODEL, FroudeScaling
 
 __all__ = ["Barge", "MassItem", "LOADING_CONDITIONS", "HULL", "compose", "shell_radii", "place_weights",
            "mass_properties"]
 
-G = 9.81  # m/s^2
 HULL = {"length": 50.0, "beam": 12.0, "depth": 10.0}  # m, thesis section 9.1.1
 LOADING_CONDITIONS = {  # full-scale displacement, kg (thesis section 9.1.1)
     "LC0": 318e3,  # light ship
