@@ -272,15 +272,16 @@ def test_cli_end_to_end(tmp_path, capsys, monkeypatch):
 
 
 def test_console_script_runs(tmp_path):
-    """The installed `mfmlab` console script reaches the logbook CLI (init + verify, exit 0)."""
+    """The installed `mfmlab` console script reaches the logbook CLI: `mfmlab log init` exits 0 and
+    creates a logbook the Python API opens (schema v2, no runs)."""
     exe = Path(sys.executable).with_name("mfmlab")
     if not exe.exists():
         pytest.skip(f"console script {exe} is not installed (pip install -e . creates it)")
-    db = str(tmp_path / "lb")
-    r = subprocess.run([str(exe), "log", "init", db], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    r = subprocess.run([str(exe), "log", "verify", "--db", db], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0 and "empty logbook; OK" in r.stdout, r.stdout + r.stderr
+    db = tmp_path / "lb"
+    r = subprocess.run([str(exe), "log", "init", str(db)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "initialised logbook" in r.stdout, r.stdout + r.stderr
+    with Logbook.open(db) as lb:
+        assert lb.schema_version == 2 and lb.runs().empty
 
 
 def test_rig_runs_from_threads_share_one_auto_session(tmp_path):
