@@ -328,3 +328,19 @@ def test_configuration_validation(lb, kwargs, field):
     """Draft (m) and GM (m) must be positive, ballast (kg) non-negative; the error names the field."""
     with pytest.raises(LogbookValidationError, match=rf"^{field}:"):
         lb.configuration(**kwargs)
+
+
+def test_cli_finds_the_logbook(tmp_path, monkeypatch, capsys):
+    """Without a target, `mfmlab log init` uses --db, else $MFMLAB_LOGBOOK, else ./logbook; other
+    commands find it the same way, and a missing logbook is an error that says how to create it."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("MFMLAB_LOGBOOK", raising=False)
+    assert main(["log", "list"]) == 1
+    assert "mfmlab log init" in capsys.readouterr().err
+    assert main(["log", "init"]) == 0 and (tmp_path / "logbook" / "logbook.sqlite").is_file()
+    assert main(["log", "init", "--db", str(tmp_path / "viadb")]) == 0 and (tmp_path / "viadb" / "raw").is_dir()
+    monkeypatch.setenv("MFMLAB_LOGBOOK", str(tmp_path / "viaenv"))
+    assert main(["log", "init"]) == 0 and (tmp_path / "viaenv" / "logbook.sqlite").is_file()
+    capsys.readouterr()
+    assert main(["log", "session", "list"]) == 0
+    assert "no sessions yet" in capsys.readouterr().out

@@ -44,8 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     log.set_defaults(func=lambda a: (log.print_help(), 2)[1])
     sub = log.add_subparsers(dest="log_command", metavar="ACTION")
 
-    p = sub.add_parser("init", help="create an empty logbook")
-    p.add_argument("target", metavar="DIR_OR_URL")
+    p = sub.add_parser("init", parents=[c], help="create an empty logbook")
+    p.add_argument("target", metavar="DIR_OR_URL", nargs="?", help="where (default: --db, $MFMLAB_LOGBOOK, ./logbook)")
     p.add_argument("--raw-dir", help="raw-store directory (needed for postgresql:// unless ?raw_dir= is in the URL)")
     p.set_defaults(func=_init)
 
@@ -124,7 +124,7 @@ def _open(args: argparse.Namespace) -> Logbook:
 
 @_guard
 def _init(args: argparse.Namespace) -> int:
-    lb = Logbook.init(args.target, raw_dir=args.raw_dir)
+    lb = Logbook.init(args.target or args.db, raw_dir=args.raw_dir, busy_timeout=args.busy_timeout)
     print(f"initialised logbook {lb.location} (schema v{lb.schema_version}, raw files in {lb.raw.root})")
     lb.close()
     return 0
