@@ -344,3 +344,19 @@ def test_cli_finds_the_logbook(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert main(["log", "session", "list"]) == 0
     assert "no sessions yet" in capsys.readouterr().out
+
+
+def test_import_many_and_sqlite_url(tmp_path):
+    """import_many imports a list with shared metadata (ids in order); the logbook also opens by a
+    sqlite:/// URL, with the raw store beside the file."""
+    files = [write_qtm_fixture(tmp_path / f"r{i}.tsv", seed=70 + i) for i in range(3)]
+    with Logbook.init(tmp_path / "lb") as lb:
+        lb.new_session(operator="A", tank="T")
+        ids = lb.import_many(files, progress=False, kind="regular", lc="LC0", heading="DIR3", wave_height=0.05,
+                             wave_period=1.2)
+        assert ids == [1, 2, 3]
+    with Logbook.open(f"sqlite:///{tmp_path / 'lb' / 'logbook.sqlite'}") as lb:
+        assert lb.raw.root == tmp_path / "lb" / "raw"
+        assert list(lb.runs(heading="DIR3")["original_name"]) == ["r0.tsv", "r1.tsv", "r2.tsv"]
+    with pytest.raises(ValueError, match="^db:"):
+        Logbook.open("mysql://x/y")
