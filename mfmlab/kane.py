@@ -21,7 +21,7 @@ import sympy.physics.mechanics as me
 
 from mfmlab.multibody.tree import BodyTree, Revolute
 
-__all__ = ["KaneModel", "kane_model"]
+__all__ = ["KaneModel", "kane_model", "compare_with_mfm"]
 
 
 @dataclass
@@ -131,3 +131,31 @@ def kane_model(tree: BodyTree) -> KaneModel:
                           dtype=float).reshape(-1)
 
     return KaneModel(mass_matrix=mass_matrix, forcing=forcing, kane=km)
+
+
+def compare_with_mfm(eom, model: KaneModel, *, n: int = 20, seed: int = 0):  # n states
+    """Evaluate MFM (``CompiledEOM``) and Kane (``KaneModel``) at ``n`` random states.
+
+    Returns
+    -------
+    pandas.DataFrame, one row per state: ``mass_matrix_rel_diff`` = max|M*_MFM − M_Kane| / max|M_Kane| and
+    ``forcing_rel_diff`` = max|−(N*u − F*) − f_Kane| / max|f_Kane| (dimensionless).
+    """
+    import pandas as pd
+
+    from mfmlab.frames import from_euler_zyx
+
+    rng = np.random.default_rng(seed)
+    nj = len(eom.joints)
+    rows = []
+    for _ in range(n):
+        ang = rng.uniform(-1.4, 1.4, 3)
+        th = rng.uniform(-np.pi, np.pi, nj)
+        u = rng.normal(size=eom.n)
+        F, M, tau = rng.normal(size=3), rng.normal(size=3), rng.normal(size=nj)
+        q, _ = eom.make_state(R=from_euler_zyx(*ang), angles=th)
+        Mk, fk = model.mass_matrix(ang, th), model.forcing(ang, th, u, F, M, tau)
+        rows.append({"mass_matrix_rel_diff": np.abs(eom.mass_matrix(q) - Mk).max() / np.abs(Mk).max(),
+                     "forcing_rel_diff": np.abs(-eom.rhs_terms(q, u, tau=tau, force=F, moment=M) - fk).max()
+                     / np.abs(fk).max()})
+    return pd.DataFrame(rows).rename_axis("state")
