@@ -88,6 +88,7 @@ def test_runs_dataframe_filters_and_units(lb, tmp_path):
     (dict(kind="decay", lc="LC0", repeat=0), "repeat"),
     (dict(kind="decay", lc="LC0", rate=50.0), "rate"),  # the file is sampled at 100 Hz
     (dict(kind="decay", lc="LC0", session=99), "session"),
+    (dict(kind="decay", lc="LC0", gm=-0.02), "gm"),
 ])
 def test_bad_metadata_names_the_field_and_stores_nothing(lb, tmp_path, meta, field):
     """Bad metadata raises LogbookValidationError (a ValueError) whose message starts with the field

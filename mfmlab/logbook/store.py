@@ -178,14 +178,15 @@ class Logbook(MaintenanceMixin):
         return df.set_index("session_id")
 
     def configuration(self, *, lc: str, draft: float | None = None, gm: float | None = None,  # m, m
-                      ballast: float | None = None, conn: Any = None) -> int:  # kg
+                      ballast: float | None = None, _conn: Any = None) -> int:  # kg
         """Id of the model configuration (loading condition, draft m, GM m, ballast kg), created if new."""
         meta = validate_meta(kind="decay", lc=lc, heading=None)
         vals = {"lc": meta.lc, "draft_m": optional_positive("draft", draft), "gm_m": optional_positive("gm", gm),
                 "ballast_kg": optional_positive("ballast", ballast, allow_zero=True)}
-        if conn is None:
+        if _conn is None:
             with self._db.write("new configuration") as c:
-                return self.configuration(lc=lc, draft=draft, gm=gm, ballast=ballast, conn=c)
+                return self.configuration(lc=lc, draft=draft, gm=gm, ballast=ballast, _conn=c)
+        conn = _conn
         c = T["configurations"]
         q = select(c.c.id).where(*[(c.c[k] == v) if v is not None else c.c[k].is_(None) for k, v in vals.items()])
         found = conn.execute(q.order_by(c.c.id)).scalar()
@@ -251,6 +252,8 @@ class Logbook(MaintenanceMixin):
             raise ValueError(f"on_duplicate: {on_duplicate!r} must be 'error' or 'skip'")
         meta = validate_meta(kind=kind, lc=lc, heading=heading, wave_height=wave_height, wave_period=wave_period,
                              return_period=return_period, repeat=repeat, rate=rate)
+        cfg = {"lc": meta.lc, "draft": optional_positive("draft", draft), "gm": optional_positive("gm", gm),
+               "ballast": optional_positive("ballast", ballast, allow_zero=True)} if meta.lc else None
         if not Path(path).is_file():
             raise LogbookValidationError(f"file {path}: not found")
         with self._db.read() as conn:  # a duplicate costs one hash, not a parse and a copy
@@ -264,7 +267,6 @@ class Logbook(MaintenanceMixin):
                "wave_period_s": meta.wave_period, "return_period_yr": meta.return_period, "repeat": meta.repeat,
                "sample_rate_hz": sample_rate, "n_frames": info.n_frames, "duration_s": info.duration,
                "original_name": Path(path).name, "notes": notes}
-        cfg = {"lc": meta.lc, "draft": draft, "gm": gm, "ballast": ballast} if meta.lc else None
         return self._insert_run(row, sha, size, session, cfg, on_duplicate, str(path))
 
     def import_many(self, paths: Iterable[str | os.PathLike], *, progress: bool = True, **meta: Any) -> list[int]:
@@ -324,7 +326,7 @@ class Logbook(MaintenanceMixin):
                 sid = self._session_id(conn, session, auto_session)
                 conn.execute(ins(T["raw_files"]).values(sha256=sha, size_bytes=size, stored_at=now_utc())
                              .on_conflict_do_nothing(index_elements=["sha256"]))
-                cid = self.configuration(**cfg, conn=conn) if cfg else None
+                cid = self.configuration(**cfg, _conn=conn) if cfg else None
                 full = {**row, "session_id": sid, "configuration_id": cid, "raw_sha256": sha,
                         "status": "ok", "imported_at": now_utc()}
                 return int(conn.execute(r.insert().returning(r.c.id), full).scalar_one())
