@@ -37,14 +37,15 @@ def plot_decay(test, result, *, title: str = "", degrees: bool = True):
 
 def plot_rao(df: pd.DataFrame, *, column: str = "rao_deg_per_m", true: Callable | None = None,
              moses_peak: tuple[float, float] | None = None, test_peak: tuple[float, float] | None = None,
-             title: str = "", ylabel: str = "roll RAO [deg/m]"):
+             title: str = "", ylabel: str = "roll RAO [deg/m]",
+             label: str = "measured (first harmonic, eq 86)"):
     """RAO points against period; optional true curve (synthetic data), MOSES peak marker (Tables 5–6).
 
     ``true`` is a function of period (s) returning the RAO in the column's unit. The MOSES curve
     itself is not in the thesis: only its peak is drawn, and the legend says so.
     """
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    ax.plot(df.period_s, df[column], "o", color="C0", label="measured (first harmonic, eq 86)")
+    ax.plot(df.period_s, df[column], "o", color="C0", label=label)
     lo, hi = float(df.period_s.min()), float(df.period_s.max())
     if true is not None:
         T = np.linspace(0.8 * lo, 1.2 * hi, 300)
