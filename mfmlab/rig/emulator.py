@@ -22,7 +22,8 @@ The pyserial handler (``protocol_mfmrig``) advances it in one of two ways:
   real time, as the board).
 
 Other URL options: ``rpm=R`` (rotor speed, rpm; default the barge's rotor speed),
-``barge=LC0|LC1|LC2|reduced|none`` (the coupled simulator; default LC0, model scale).
+``barge=LC0|LC1|LC2|reduced|none`` (the coupled simulator; default LC0, model scale),
+``wave_amplitude=A&wave_period=T`` (regular beam-sea waves, m and s, on a floating barge).
 """
 from __future__ import annotations
 
@@ -118,11 +119,14 @@ class RigEmulator:
         The coupled simulator: a ``GyroBarge``, a loading condition ``"LC0"``-``"LC2"``
         (``GyroBarge.floating(lc, scale="model")``), ``"reduced"`` (``GyroBarge.from_thesis()``)
         or None (no physics).
+    waves : mfmlab.seakeeping.RegularWaves | IrregularWaves | None
+        Waves on the floating barge (calm water when None; needs a loading condition).
     dt : float, s
         RK4 step of the barge stepper.
     """
 
-    def __init__(self, *, rotor_rpm: float | None = None, barge="LC0", dt: float = 1e-3) -> None:  # s
+    def __init__(self, *, rotor_rpm: float | None = None, barge="LC0", waves=None,
+                 dt: float = 1e-3) -> None:  # s
         self.t = 0.0
         self._frames = 0
         self._state = 0
@@ -142,7 +146,7 @@ class RigEmulator:
         self.stepper = None
         self.trace: list[tuple[float, float, float, float, float]] = []  # t, shaft, phi, roll, roll_rate
         if barge is not None:
-            self.stepper = _make_barge(barge).stepper(dt=dt)
+            self.stepper = _make_barge(barge, waves).stepper(dt=dt)
         default_rpm = 0.0 if self.stepper is None else abs(self.stepper.barge.rotor_speed) * 60 / (2 * math.pi)
         rpm = default_rpm if rotor_rpm is None else float(rotor_rpm)
         if not math.isfinite(rpm) or rpm < 0:
@@ -313,13 +317,15 @@ class RigEmulator:
         return encode_reply(True, seq, *words)
 
 
-def _make_barge(barge):
+def _make_barge(barge, waves=None):
     from mfmlab.gyrobarge import GyroBarge
 
+    if waves is not None and not (isinstance(barge, str) and barge.upper() in ("LC0", "LC1", "LC2")):
+        raise ValueError(f"waves need a floating barge: barge='LC0', 'LC1' or 'LC2', not {barge!r}")
     if isinstance(barge, GyroBarge):
         return barge
     if barge == "reduced":
         return GyroBarge.from_thesis()
     if isinstance(barge, str) and barge.upper() in ("LC0", "LC1", "LC2"):
-        return GyroBarge.floating(barge.upper(), scale="model")
+        return GyroBarge.floating(barge.upper(), scale="model", waves=waves)
     raise ValueError(f"barge={barge!r}: give a GyroBarge, 'LC0', 'LC1', 'LC2', 'reduced' or None")

@@ -21,6 +21,7 @@ __all__ = [
     "SERVO_RATE", "PRECESSION_RATE", "GEAR_RATIO", "SERVO_LIMIT", "FRAME_PERIOD",
     "P1_HOLD", "P1_SWEEP", "P2_WAIT", "P2_SWEEP", "P2_PERIOD",
     "pulse_width_us", "angle_from_pulse", "program_angle", "program_rate", "gimbal_angle",
+    "gyroscopic_roll_moment",
 ]
 
 SERVO_RATE = 6.43        # rad/s, servo slew in programs 1 and 2 (thesis 9.2.2)
@@ -91,3 +92,19 @@ def program_rate(program: int, t):
 def gimbal_angle(servo_angle):
     """Gimbal (precession) angle (rad) for a servo angle (rad): the 2.87/6.43 linkage."""
     return np.asarray(servo_angle, dtype=float) * GEAR_RATIO
+
+
+def gyroscopic_roll_moment(servo_angle, servo_rate, *, rotor_axial_inertia: float,  # kg m^2
+                           rotor_speed: float):  # rad/s
+    """Roll moment (N m) the two mirrored gyros put on the barge for a servo angle/rate (rad, rad/s).
+
+    With the rotor spin momentum h = J3 * psi_dot and the gimbal angle phi = GEAR_RATIO * servo
+    angle, the roll component of the gyros' momentum is 2 h sin(phi) (gyro 2 mirrors gyro 1,
+    docs/conventions.md), so the moment on the barge is its negative rate of change,
+    M1 = -2 h cos(phi) phi_dot (the gyroscopic term of eqs 100-102 about e1).
+    """
+    phi = GEAR_RATIO * np.asarray(servo_angle, dtype=float)
+    phi_dot = GEAR_RATIO * np.asarray(servo_rate, dtype=float)
+    h = rotor_axial_inertia * rotor_speed  # kg m^2/s
+    out = -2.0 * h * np.cos(phi) * phi_dot  # M1 = -2 h cos(phi) phi_dot
+    return float(out) if out.ndim == 0 else out

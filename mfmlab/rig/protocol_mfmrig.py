@@ -2,7 +2,8 @@
 
 Registered by :mod:`mfmlab.rig` (it adds ``"mfmlab.rig"`` to ``serial.protocol_handler_packages``),
 so ``serial.serial_for_url("mfmrig://?rpm=3000")`` returns this port.  Options: ``time_scale``
-(omit for the virtual clock), ``rpm`` (rpm), ``barge`` (LC0|LC1|LC2|reduced|none); see
+(omit for the virtual clock), ``rpm`` (rpm), ``barge`` (LC0|LC1|LC2|reduced|none),
+``wave_amplitude`` (m) with ``wave_period`` (s) for regular beam seas; see
 :mod:`mfmlab.rig.emulator` for how simulated time advances.
 """
 from __future__ import annotations
@@ -26,21 +27,30 @@ def parse_mfmrig_url(url: str) -> dict:
     if parts.netloc or parts.path not in ("", "/"):
         raise ValueError(f"{url!r}: mfmrig:// takes no host or path, only ?options")
     opts = {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
-    unknown = set(opts) - {"time_scale", "rpm", "barge"}
+    unknown = set(opts) - {"time_scale", "rpm", "barge", "wave_amplitude", "wave_period"}
     if unknown:
-        raise ValueError(f"{url!r}: unknown option(s) {sorted(unknown)}; use time_scale=, rpm=, barge=")
-    out: dict = {"time_scale": None, "rpm": None, "barge": "LC0"}
-    for key in ("time_scale", "rpm"):
+        raise ValueError(f"{url!r}: unknown option(s) {sorted(unknown)}; "
+                         "use time_scale=, rpm=, barge=, wave_amplitude=, wave_period=")
+    out: dict = {"time_scale": None, "rpm": None, "barge": "LC0", "waves": None}
+    for key in ("time_scale", "rpm", "wave_amplitude", "wave_period"):
         if key in opts:
             try:
                 v = float(opts[key])
             except ValueError:
                 raise ValueError(f"{url!r}: {key}={opts[key]!r} is not a number") from None
-            if not math.isfinite(v) or v < 0 or (key == "time_scale" and v == 0):
-                raise ValueError(f"{url!r}: {key} must be {'> 0' if key == 'time_scale' else '>= 0'}, got {opts[key]}")
+            strict = key in ("time_scale", "wave_period")
+            if not math.isfinite(v) or v < 0 or (strict and v == 0):
+                raise ValueError(f"{url!r}: {key} must be {'> 0' if strict else '>= 0'}, got {opts[key]}")
             out[key] = v
     if "barge" in opts:
         out["barge"] = None if opts["barge"].lower() in ("none", "") else opts["barge"]
+    amp, period = out.pop("wave_amplitude", None), out.pop("wave_period", None)
+    if (amp is None) != (period is None):
+        raise ValueError(f"{url!r}: give both wave_amplitude= (m) and wave_period= (s), or neither")
+    if amp is not None:
+        from mfmlab.seakeeping import RegularWaves
+
+        out["waves"] = RegularWaves(amplitude=amp, period=period)
     return out
 
 
@@ -54,7 +64,7 @@ class Serial(SerialBase):
             raise SerialException("port already open")
         opts = parse_mfmrig_url(self._port)
         self.url = self._port
-        self.emulator = RigEmulator(rotor_rpm=opts["rpm"], barge=opts["barge"])
+        self.emulator = RigEmulator(rotor_rpm=opts["rpm"], barge=opts["barge"], waves=opts["waves"])
         self.bench = self.emulator
         self.time_scale = opts["time_scale"]
         self._wall0 = time.monotonic()

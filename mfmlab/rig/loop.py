@@ -1,0 +1,112 @@
+"""Closing the loop on the rig: roll-rate feedback through the servo (notebook 14).
+
+Every ``period_s`` the host reads the barge's roll rate w1, integrates the limited gimbal-rate
+command of :class:`mfmlab.control.RollRateFeedback` (phi_dot = K w1, |phi_dot| <= 2.87 rad/s,
+|phi| <= angle limit) and sends the servo angle phi / GEAR_RATIO with ``SERVO``.
+
+Where the roll rate comes from (:class:`RollSensor`):
+
+* ``mfmrig://`` with a barge: the emulator's simulated barge (it stands in for an IMU);
+* ``simavr://`` or a board without an IMU: a barge simulated on the host
+  (``GyroBarge.floating(...).stepper``) driven by the servo angle the rig *reports* (STATUS), so the
+  firmware's frames, rounding and watchdog are in the loop (hardware-in-the-loop simulation).
+  The firmware has no IMU command: an IMU on a real rig would replace this sensor.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from mfmlab import control
+from mfmlab.rig import programs
+from mfmlab.rig.client import Rig
+
+__all__ = ["RollSensor", "run_roll_feedback"]
+
+
+class RollSensor:
+    """Roll angle and rate of the barge the rig is stabilising.
+
+    Parameters
+    ----------
+    rig : Rig
+    barge : GyroBarge, optional
+        The host-side barge for rigs without a simulated one (default LC0 in calm water).
+    dt : float, s
+        RK4 step of the host-side barge.
+    """
+
+    def __init__(self, rig: Rig, *, barge=None, dt: float = 2e-3) -> None:  # s
+        self.rig = rig
+        bench = rig.bench
+        self.on_rig = bench is not None and getattr(bench, "stepper", None) is not None and barge is None
+        if self.on_rig:
+            self.stepper = bench.stepper
+        else:
+            from mfmlab.gyrobarge import GyroBarge
+
+            self.stepper = (barge if barge is not None else GyroBarge.floating("LC0")).stepper(dt=dt)
+        self._servo = rig.status()["servo_angle"]
+
+    @classmethod
+    def for_rig(cls, rig: Rig, *, waves=None, lc: str = "LC0") -> "RollSensor":
+        """The emulator's own barge when the rig has one (its waves come from the ``mfmrig://`` URL),
+        else a host-side ``GyroBarge.floating(lc, waves=waves)`` (model scale)."""
+        if rig.bench is not None and getattr(rig.bench, "stepper", None) is not None:
+            return cls(rig)
+        from mfmlab.gyrobarge import GyroBarge
+
+        return cls(rig, barge=GyroBarge.floating(lc, waves=waves))
+
+    def roll(self) -> float:
+        """Roll angle, rad."""
+        return self.stepper.roll
+
+    def roll_rate(self) -> float:
+        """Roll rate w1, rad/s (barge axes)."""
+        return self.stepper.roll_rate
+
+    def wait(self, seconds: float) -> float:
+        """Let ``seconds`` (s) pass on the rig; a host-side barge follows the reported servo angle.
+
+        Returns the servo angle (rad) the rig reports at the end.
+        """
+        self.rig.sleep(seconds)
+        reported = self.rig.status()["servo_angle"]
+        if not self.on_rig:
+            phi0 = programs.GEAR_RATIO * self._servo
+            phi_dot = programs.GEAR_RATIO * (reported - self._servo) / seconds
+            self.stepper.advance(seconds, phi0, phi_dot)  # phi ramps to the reported angle
+        self._servo = reported
+        return reported
+
+
+def run_roll_feedback(rig: Rig, *, gain: float, duration_s: float, period_s: float = 0.05,  # rad/rad, s, s
+                      angle_limit: float = 1.0,  # rad, gimbal
+                      sensor: RollSensor | None = None) -> pd.DataFrame:
+    """Run roll-rate feedback (gain K; K = 0 holds the gyros at neutral: open loop).
+
+    Returns a DataFrame indexed by ``t`` (s, since the start) with ``roll``, ``roll_rate``
+    (rad, rad/s), ``roll_deg``, ``phi_cmd`` (gimbal command, rad), ``servo_cmd`` and
+    ``servo_angle`` (commanded and reported servo angle, rad).
+    """
+    if not np.isfinite(period_s) or not 0 < period_s <= 0.4:
+        raise ValueError(f"period_s={period_s!r} must be in (0, 0.4] s (the rig's watchdog is 0.5 s)")
+    if not np.isfinite(duration_s) or duration_s <= 0:
+        raise ValueError(f"duration_s={duration_s!r} must be > 0 s")
+    limit = min(angle_limit, programs.GEAR_RATIO * programs.SERVO_LIMIT)
+    law = control.RollRateFeedback(gain=gain, angle_limit=limit)
+    sensor = sensor or RollSensor(rig)
+    phi, rows = 0.0, []
+    for k in range(int(round(duration_s / period_s))):
+        w1 = sensor.roll_rate()
+        rate = float(np.clip(law.gain * w1, -law.rate_limit, law.rate_limit))  # phi_dot = K w1, limited
+        phi = float(np.clip(phi + rate * period_s, -limit, limit))
+        servo_cmd = phi / programs.GEAR_RATIO
+        rig.servo(servo_cmd)
+        reported = sensor.wait(period_s)
+        rows.append({"t": (k + 1) * period_s, "roll": sensor.roll(), "roll_rate": sensor.roll_rate(),
+                     "phi_cmd": phi, "servo_cmd": servo_cmd, "servo_angle": reported})
+    data = pd.DataFrame(rows).set_index("t")
+    data["roll_deg"] = np.degrees(data["roll"])
+    return data

@@ -1,0 +1,70 @@
+"""Figures for the rig notebooks (13, 14); each function returns its matplotlib Figure (not pyplot-managed)."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from mfmlab.rig import programs
+
+__all__ = ["plot_servo", "plot_rpm", "plot_gyro_moment", "plot_roll_loop"]
+
+
+def plot_servo(data: pd.DataFrame, *, title: str = "Servo angle: commanded vs reported") -> Figure:
+    """Commanded and reported servo angle (rad) of a ``Rig.record`` DataFrame against t (s)."""
+    fig = Figure(figsize=(7, 3.4), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(data.index, data["commanded_angle"], label="commanded (host)", lw=2, alpha=0.6)
+    ax.step(data.index, data["servo_angle"], where="post", label="reported (rig)", lw=1)
+    ax.set(xlabel="t [s]", ylabel="servo angle [rad]", title=title)
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_rpm(data: pd.DataFrame, *, title: str = "Rotor speed from the Hall sensor") -> Figure:
+    """Rotor rpm of a ``Rig.record`` DataFrame against t (s)."""
+    fig = Figure(figsize=(7, 2.8), layout="constrained")
+    ax = fig.subplots()
+    ax.step(data.index, data["rpm"], where="post")
+    ax.set(xlabel="t [s]", ylabel="rotor speed [rpm]", title=title)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_gyro_moment(data: dict[str, pd.DataFrame], *, rotor_axial_inertia: float,  # kg m^2
+                     rotor_speed: float,  # rad/s
+                     title: str = "Gyroscopic roll moment predicted for the programs") -> Figure:
+    """Predicted roll moment (N m) from each recording's commanded servo angle and rate.
+
+    ``data`` maps a label (e.g. "program 1") to a ``Rig.record`` DataFrame with a program running;
+    the servo rate is the numerical derivative of the commanded angle.
+    """
+    fig = Figure(figsize=(7, 3.4), layout="constrained")
+    ax = fig.subplots()
+    for label, d in data.items():
+        t = d["board_t"].to_numpy()
+        a = d["commanded_angle"].to_numpy()
+        rate = np.gradient(a, t)
+        m = programs.gyroscopic_roll_moment(a, rate, rotor_axial_inertia=rotor_axial_inertia,
+                                            rotor_speed=rotor_speed)
+        ax.plot(t, m * 1e3, label=label)
+    ax.set(xlabel="t [s]", ylabel="roll moment [mN m]", title=title)
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_roll_loop(runs: dict[str, pd.DataFrame], *, title: str = "Roll with and without feedback") -> Figure:
+    """Roll (deg) and gimbal command (rad) of ``run_roll_feedback`` DataFrames against t (s)."""
+    fig = Figure(figsize=(7, 5), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    for label, d in runs.items():
+        ax1.plot(d.index, d["roll_deg"], label=label)
+        ax2.plot(d.index, d["phi_cmd"], label=label)
+    ax1.set(ylabel="roll [deg]", title=title)
+    ax2.set(xlabel="t [s]", ylabel="gimbal command φ [rad]")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best")
+    return fig
