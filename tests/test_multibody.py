@@ -281,3 +281,34 @@ def test_make_state_rejects_a_non_rotation(barge):
         barge.make_state(R=np.diag([1.0, 2.0, 1.0]))
     with pytest.raises(ValueError, match="rates must have 4 entries"):
         barge.make_state(rates=[1.0])
+
+
+def test_b_column_finite_difference_helper_matches_b(barge_offset):
+    """multibody.checks.b_column_finite_difference (used by notebook 02) equals every column of B
+    to 1e-7; a bad column index raises ValueError naming j."""
+    from mfmlab.multibody.checks import b_column_finite_difference
+
+    q, _ = random_state(barge_offset, np.random.default_rng(SEED + 1))
+    B = barge_offset.b_matrix(q)
+    for j in range(barge_offset.n):
+        assert np.abs(b_column_finite_difference(barge_offset, q, j) - B[:, j]).max() < 1e-7
+    with pytest.raises(ValueError, match="j must be in 0..9"):
+        b_column_finite_difference(barge_offset, q, 10)
+
+
+def test_thesis_case_multibody_equals_corrected_and_printed_differs(barge):
+    """run_thesis_case (notebook 03): the full eq 80 and the corrected eqs 100–102 give the same run
+    (1e-10 rad/s, 1e-8 deg) with a yaw rate and a pitch moment; the printed eqs differ in ω2 by
+    > 1e-3 rad/s (eq 101 uses M1 for M2). Unknown model names raise ValueError."""
+    from mfmlab.multibody.thesis_case import run_thesis_case
+
+    case = dict(t_end=1.0, dt=2e-3, omega0=(0.0, 0.0, 0.05), moment=(0.0, 0.02, 0.0))
+    full = run_thesis_case(model="multibody", eom=barge, **case)
+    corr = run_thesis_case(model="corrected", **case)
+    printed = run_thesis_case(model="printed", **case)
+    assert full.index.name == "t" and list(full.columns)[:3] == ["omega1", "omega2", "omega3"]
+    assert np.abs(full[["omega1", "omega2", "omega3"]] - corr[["omega1", "omega2", "omega3"]]).to_numpy().max() < 1e-10
+    assert np.abs(full[["roll_deg", "pitch_deg", "yaw_deg"]] - corr[["roll_deg", "pitch_deg", "yaw_deg"]]).to_numpy().max() < 1e-8
+    assert np.abs(printed["omega2"] - corr["omega2"]).max() > 1e-3
+    with pytest.raises(ValueError, match="model must be"):
+        run_thesis_case(model="typo")

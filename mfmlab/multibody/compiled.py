@@ -82,8 +82,11 @@ class CompiledEOM:
         return _vec(u, self.n, "u")
 
     # -- eq 80 ------------------------------------------------------------------------------------------
-    def mass_matrix(self, q) -> np.ndarray:
-        """M* = BᵀMB (eq 93), shape (n, n), SI units (kg, kg·m, kg·m²)."""
+    def mass_matrix(self, q, u=None) -> np.ndarray:
+        """M* = BᵀMB (eq 93), shape (n, n), SI units (kg, kg·m, kg·m²).
+
+        ``u`` is accepted for a uniform ``(q, u)`` signature and ignored: M* depends on q only.
+        """
         return self.module.mass_matrix(self._q(q), self.params)
 
     def rhs_terms(self, q, u, *, tau=None, force=None, moment=None) -> np.ndarray:

@@ -33,7 +33,7 @@ class Free:
     """A 6-DOF joint to the inertial frame (the root body: position x_C, m, and attitude R, eq 9)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Revolute:
     """A revolute joint about axis e_axis of the parent frame (eqs 19–21, 35–36).
 
