@@ -50,6 +50,9 @@ def test_import_campaign_metadata(lb, campaign):
     reg = runs[runs["kind"] == "regular"]
     assert (reg["wave_height_m"] == 0.02).all() and sorted(reg["wave_period_s"]) == [0.7, 0.8, 0.85, 0.9, 1.0, 1.2]
     assert runs.loc[runs["kind"] == "decay", "heading"].isna().all()
+    # lost QTM frames are counted (read_qtm.missing_frames), equal to the frames the generator removed
+    assert list(runs["missing_frames"]) == list(table["n_removed_frames"])
+    assert (runs["missing_frames"] > 0).any()
 
 
 def test_decay_table_recovers_true_period_and_damping(lb, campaign):

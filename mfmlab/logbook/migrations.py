@@ -80,6 +80,7 @@ def _v1_to_v2(conn: Connection) -> None:
             "ALTER TABLE runs DROP COLUMN lc",
             "ALTER TABLE runs ADD COLUMN return_period_yr FLOAT",
             "ALTER TABLE runs ADD COLUMN n_frames INTEGER",
+            "ALTER TABLE runs ADD COLUMN missing_frames INTEGER",
             "ALTER TABLE runs ADD COLUMN duration_s FLOAT",
             "ALTER TABLE runs ADD COLUMN rig_program INTEGER",
             "ALTER TABLE runs ADD COLUMN rig_url TEXT",

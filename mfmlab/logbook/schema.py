@@ -7,7 +7,7 @@ v1
     regular / irregular only, no return period), ``raw_files``.
 v2 (current)
     adds ``configurations`` (loading condition, draft, GM, ballast) referenced by
-    ``runs.configuration_id``; runs gain ``return_period_yr``, ``n_frames``, ``duration_s``,
+    ``runs.configuration_id``; runs gain ``return_period_yr``, ``n_frames``, ``missing_frames``, ``duration_s``,
     the ``rig`` kind and rig columns (``rig_program``, ``rig_url``, ``rig_firmware``), and a
     ``results`` table caches derived results by (raw hash, code version, name, parameters).
 
@@ -125,6 +125,7 @@ def metadata_v2() -> MetaData:
         Column("raw_sha256", String(64), ForeignKey("raw_files.sha256"), nullable=False, unique=True),
         Column("sample_rate_hz", Float, nullable=False),
         Column("n_frames", Integer),
+        Column("missing_frames", Integer),  # frames without data (QTM lost frames), never dropped
         Column("duration_s", Float),
         Column("original_name", Text, nullable=False),
         Column("imported_at", String(32), nullable=False),

@@ -34,11 +34,11 @@ __all__ = ["Logbook"]
 T = metadata_v2().tables
 RUN_COLUMNS = [
     "session_id", "date", "kind", "lc", "heading", "wave_height_m", "wave_period_s", "return_period_yr",
-    "repeat", "status", "reject_reason", "sample_rate_hz", "n_frames", "duration_s", "original_name",
+    "repeat", "status", "reject_reason", "sample_rate_hz", "n_frames", "missing_frames", "duration_s", "original_name",
     "raw_sha256", "imported_at", "configuration_id", "draft_m", "gm_m", "ballast_kg", "notes",
     "rig_program", "rig_url", "rig_firmware",
 ]
-INT_COLUMNS = ["run_id", "session_id", "repeat", "n_frames", "configuration_id", "rig_program"]
+INT_COLUMNS = ["run_id", "session_id", "repeat", "n_frames", "missing_frames", "configuration_id", "rig_program"]
 FLOAT_COLUMNS = ["wave_height_m", "wave_period_s", "return_period_yr", "sample_rate_hz", "duration_s",
                  "draft_m", "gm_m", "ballast_kg"]
 
@@ -265,7 +265,8 @@ class Logbook(MaintenanceMixin):
         sha, size = self.raw.put(path)
         row = {"kind": meta.kind, "heading": meta.heading, "wave_height_m": meta.wave_height,
                "wave_period_s": meta.wave_period, "return_period_yr": meta.return_period, "repeat": meta.repeat,
-               "sample_rate_hz": sample_rate, "n_frames": info.n_frames, "duration_s": info.duration,
+               "sample_rate_hz": sample_rate, "n_frames": info.n_frames, "missing_frames": info.missing_frames,
+               "duration_s": info.duration,
                "original_name": Path(path).name, "notes": notes}
         return self._insert_run(row, sha, size, session, cfg, on_duplicate, str(path))
 
@@ -308,7 +309,8 @@ class Logbook(MaintenanceMixin):
         sha, size = self.raw.put_bytes(blob, "rig")
         stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
         row = {"kind": "rig", "heading": None, "wave_height_m": None, "wave_period_s": None, "return_period_yr": None,
-               "repeat": 1, "sample_rate_hz": info.rate, "n_frames": info.n_frames, "duration_s": info.duration,
+               "repeat": 1, "sample_rate_hz": info.rate, "n_frames": info.n_frames,
+               "missing_frames": int(frame.isna().any(axis=1).sum()), "duration_s": info.duration,
                "original_name": f"rig-program{program if program is not None else 'none'}-{stamp}.csv",
                "notes": notes, "rig_program": program, "rig_url": url, "rig_firmware": firmware}
         auto = {"operator": getpass.getuser(), "tank": "gyro rig", "notes": "opened by record_rig_run"}

@@ -43,6 +43,7 @@ class RawInfo:
     rate: float  # Hz
     n_frames: int
     duration: float  # s
+    missing_frames: int = 0  # frames without data (QTM: per body, summed; CSV: rows with a NaN)
 
 
 def _positive(name: str, value: float | None, unit: str) -> float | None:
@@ -121,10 +122,12 @@ def inspect_raw(path: str | os.PathLike) -> RawInfo:
         raise LogbookValidationError(f"file {p}: not found")
     if p.suffix.lower() == ".csv":
         try:
-            t = pd.read_csv(p, usecols=["t"])["t"].to_numpy(float)
+            df = pd.read_csv(p)
+            t = df["t"].to_numpy(float)
         except (ValueError, KeyError) as exc:
             raise LogbookValidationError(f"file {p}: a CSV raw file needs a time column 't' in s ({exc})") from None
-        return _csv_info(p, t)
+        info = _csv_info(p, t)
+        return RawInfo(info.rate, info.n_frames, info.duration, int(df.isna().any(axis=1).sum()))
     from mfmlab.io.qtm import read_qtm  # the tank-data helper's reader; imported on use
 
     try:
@@ -133,7 +136,8 @@ def inspect_raw(path: str | os.PathLike) -> RawInfo:
         raise LogbookValidationError(f"file {p}: not a readable QTM export: {exc}") from None
     rate = float(rec.frequency)
     n = int(rec.n_frames)
-    return RawInfo(rate=rate, n_frames=n, duration=(n - 1) / rate if n > 1 else 0.0)
+    lost = int(sum(rec.missing_frames.values()))
+    return RawInfo(rate=rate, n_frames=n, duration=(n - 1) / rate if n > 1 else 0.0, missing_frames=lost)
 
 
 def _csv_info(p: Path, t: np.ndarray) -> RawInfo:
