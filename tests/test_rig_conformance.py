@@ -233,7 +233,7 @@ def test_program_2_timing(rig):
     measured on the servo pin; the sweep slope is 6.43 rad/s within 2 %."""
     rig.run(2)
     t_run = rig.bench.request_log()[-1]
-    _keepalive(rig, 5.2, 0.2)
+    _keepalive(rig, 5.2, 0.1)
     log = rig.bench.pulse_log()
     log = log[log.index > t_run]
     low, high = programs.pulse_width_us(-1.286), programs.pulse_width_us(1.286)
@@ -250,7 +250,7 @@ def test_program_1_sweep(rig):
     """Program 1: one 0.8 s sweep (within 10 ms) from -2.572 to +2.572 rad, then DONE1 holding the end."""
     rig.run(1)
     t_run = rig.bench.request_log()[-1]
-    _keepalive(rig, 1.8, 0.2)
+    _keepalive(rig, 1.8, 0.1)
     log = rig.bench.pulse_log()
     log = log[log.index > t_run]
     w, t = log.width_us.to_numpy(), log.index.to_numpy()
