@@ -6,19 +6,20 @@
 * `test_committed_exercises_are_assign_output`: `exercises/` is byte-identical to what
   `mfmlab assign solutions/ --out exercises/` writes (and holds nothing else).
 * Full marks / zero: each solution notebook and its generated exercise are graded by the real
-  batch grader (`mfmlab.grading.batch.grade_batch`: sandboxed kernel, remote calls, tests in the
-  grader's process); the solution must earn exactly the notebook's total points and the exercise
-  exactly 0 (points are sums of the declared integers/floats: exact comparison).
+  grading path (`mfmlab.grading.grade.grade_notebook`: the batch worker's code run in-process, so
+  sandboxed kernel, remote calls and tests in the grader's process, without a worker start-up);
+  the solution must earn exactly the notebook's total points and the exercise exactly 0 (points
+  are sums of the declared numbers: exact comparison). The batch wrapper itself is exercised by
+  tests/test_grading_hostile.py and tests/test_grading_cli.py.
 """
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
 
 from mfmlab.grading.assign import assign, exercise_text
-from mfmlab.grading.batch import grade_batch
+from mfmlab.grading.grade import grade_notebook
 from mfmlab.grading.layout import BEGIN, END, HIDDEN_TAG, cell_tags, questions, read_notebook
 from mfmlab.grading.sandbox import Limits
 
@@ -82,13 +83,12 @@ def test_committed_exercises_are_assign_output(tmp_path: Path):
 @pytest.mark.parametrize("path", SOLUTIONS, ids=IDS)
 def test_solution_earns_full_marks_and_exercise_zero(path: Path, tmp_path: Path):
     """Through the real grader: solution = total points of the notebook, exercise = 0 (exact)."""
-    tests_dir, subs = tmp_path / "tests", tmp_path / "subs"
+    tests_dir = tmp_path / "tests"
     assign(path, tmp_path / "ex", tests_out=tests_dir)
-    for student, src in (("solution", path), ("exercise", tmp_path / "ex" / path.name)):
-        (subs / student).mkdir(parents=True)
-        shutil.copyfile(src, subs / student / path.name)
+    bundle = tests_dir / f"{path.stem}.py"
     total = sum(q.points for q in questions(read_notebook(path), path.name).values())
-    rows = {r["student"]: r for r in grade_batch(subs, tests_dir, jobs=2, limits=LIMITS, progress=False)}
+    rows = {student: grade_notebook(src, bundle, limits=LIMITS, student=student)
+            for student, src in (("solution", path), ("exercise", tmp_path / "ex" / path.name))}
 
     def report(r):
         bad = [f"{o['question']}/{o['name']}: {o['status']}: {o['message'][:300]}" for o in r["outcomes"]

@@ -10,6 +10,7 @@ The batch side (many workers, zip input, gradebook, feedback) is ``mfmlab.gradin
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import os
 import sys
@@ -20,7 +21,7 @@ from typing import Any
 from mfmlab.grading.registry import TestSpec, collecting, run_tests
 from mfmlab.grading.sandbox import Limits, Sandbox
 
-__all__ = ["load_tests", "grade_submission", "main"]
+__all__ = ["load_tests", "grade_submission", "grade_notebook", "main"]
 
 PR_SET_CHILD_SUBREAPER = 36
 
@@ -79,6 +80,38 @@ def grade_submission(task: dict[str, Any]) -> dict[str, Any]:
     finally:
         run.close()
         box.cleanup()
+
+
+def grade_notebook(path: Path, tests: Path, *, limits: Limits = Limits(), student: str = "student",
+                   hide: list[Path] = ()) -> dict[str, Any]:
+    """Grade one notebook in this process (same sandbox, kernel and remote tests as a batch).
+
+    Parameters
+    ----------
+    path : Path
+        The submitted notebook.
+    tests : Path
+        Its test bundle ``NN-slug.py``.
+    limits : Limits
+        Resource limits of the kernel.
+    """
+    import shutil
+    import tempfile
+
+    from mfmlab.grading.sandbox import UidLease, isolation_available
+
+    lease = UidLease() if isolation_available() else None
+    work = Path(tempfile.mkdtemp(prefix="mfmlab-grade-"))
+    try:
+        os.chmod(work, 0o711)
+        task = {"student": student, "notebook": path.stem, "path": str(path), "tests": str(tests),
+                "workroot": str(work), "uid": lease.uid if lease else None, "limits": dataclasses.asdict(limits),
+                "hide": [str(p) for p in (tests.parent, path.parent, *hide)]}
+        return grade_submission(task)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+        if lease is not None:
+            lease.release()
 
 
 def _zero(spec: TestSpec, message: str) -> dict[str, Any]:

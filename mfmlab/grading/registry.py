@@ -213,7 +213,8 @@ def _run_one(spec: TestSpec, ns: Mapping[str, Any], timeout_s: float | None) -> 
     except AssertionError as exc:
         return outcome("fail", str(exc) or _last_line(exc))
     except KeyError as exc:
-        return outcome("error", f"name {exc} is not defined: run the cell that defines it")
+        said = getattr(exc, "student_message", None)  # the answer itself raised KeyError (grader runs)
+        return outcome("error", said if said else f"name {exc} is not defined: run the cell that defines it")
     except NotImplementedError:
         return outcome("error", "not answered yet (the cell still raises NotImplementedError)")
     except KeyboardInterrupt:

@@ -17,7 +17,7 @@ from typing import Any
 
 from mfmlab.grading.codec import dumps, encode, loads
 
-__all__ = ["RESULT_MIME", "serve", "RemoteNamespace", "RemoteFunction", "StudentError",
+__all__ = ["RESULT_MIME", "serve", "RemoteNamespace", "RemoteFunction", "StudentError", "student_error",
            "RemoteTimeout", "KernelGone"]
 
 RESULT_MIME = "application/x-mfmlab-result+json"
@@ -25,11 +25,38 @@ MAX_RESULT_CHARS = 64 * 2**20  # characters of one encoded result
 
 
 class StudentError(Exception):
-    """The student's code raised inside the kernel; ``student_message`` is what it said."""
+    """The student's code raised inside the kernel; ``student_message`` is what it said.
+
+    ``student_error`` gives a subclass that also derives from the nearest built-in exception of
+    the kernel's exception (``ValueError`` for a ``ValueError`` or a subclass of it), so a test's
+    ``except ValueError`` works across the process boundary.
+    """
 
     def __init__(self, etype: str, message: str):
         super().__init__(f"{etype}: {message}")
         self.student_message = f"{etype}: {message}"
+
+
+_ERROR_CLASSES: dict[str, type] = {}
+
+
+def student_error(etype: str, message: str, builtin_bases: list[str]) -> StudentError:
+    """A ``StudentError`` that is also an instance of the first built-in in ``builtin_bases``."""
+    import builtins
+
+    for name in builtin_bases:
+        base = getattr(builtins, name, None)
+        if not (isinstance(base, type) and issubclass(base, Exception)) or base is Exception:
+            continue
+        if name not in _ERROR_CLASSES:
+            try:
+                cls = type(f"Student{name}", (StudentError, base), {})
+                cls("x", "probe")
+            except TypeError:  # a built-in with a special constructor (e.g. UnicodeDecodeError)
+                continue
+            _ERROR_CLASSES[name] = cls
+        return _ERROR_CLASSES[name](etype, message)
+    return StudentError(etype, message)
 
 
 class RemoteTimeout(Exception):
@@ -63,7 +90,9 @@ def serve(op: str, name: str, payload: str, g: dict[str, Any]) -> None:
     except KeyboardInterrupt:
         out = {"error": {"type": "KeyboardInterrupt", "message": "interrupted (time limit)"}}
     except BaseException as exc:  # noqa: BLE001 - everything the student's code raises is reported
-        out = {"error": {"type": type(exc).__name__, "message": str(exc)[:2000]}}
+        import builtins
+        bases = [c.__name__ for c in type(exc).__mro__ if getattr(builtins, c.__name__, None) is c]
+        out = {"error": {"type": type(exc).__name__, "message": str(exc)[:2000], "bases": bases}}
     publish_display_data({RESULT_MIME: json.dumps(out, allow_nan=False)})
 
 
@@ -134,7 +163,8 @@ class RemoteNamespace(Mapping[str, Any]):
             etype, message = str(err.get("type", "Exception")), str(err.get("message", ""))
             if etype == "NotImplementedError":
                 raise NotImplementedError(message)
-            raise StudentError(etype, message)
+            bases = [str(b) for b in err.get("bases", [])][:20] if isinstance(err.get("bases"), list) else []
+            raise student_error(etype, message, bases)
         return loads(json.dumps(reply["ok"])) if op in ("call", "get") else reply["ok"]
 
     def _collect(self, msg_id: str, name: str) -> dict[str, Any] | None:
