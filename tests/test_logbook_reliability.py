@@ -2,7 +2,6 @@
 neither corrupt the store nor lose runs (the second waits, or gets a LogbookBusy naming the holder)."""
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -51,7 +50,7 @@ def _wait_line(proc: subprocess.Popen, word: str) -> str:
     return line
 
 
-def _check_consistent(db: Path) -> "pd.DataFrame":  # noqa: F821
+def _check_consistent(db: Path):
     with Logbook.open(db) as lb:
         v = lb.verify()
         runs = lb.runs()

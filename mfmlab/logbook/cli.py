@@ -23,7 +23,7 @@ from mfmlab.logbook.store import Logbook
 __all__ = ["register", "main"]
 
 LIST_COLUMNS = ["session_id", "kind", "lc", "heading", "wave_height_m", "wave_period_s", "return_period_yr",
-                "repeat", "status", "sample_rate_hz", "original_name"]
+                "repeat", "status", "sample_rate_hz", "missing_frames", "original_name"]
 
 
 def _common() -> argparse.ArgumentParser:
