@@ -222,6 +222,8 @@ def exp_so3(w) -> np.ndarray:
     -----
     Written in the numba subset; ``exp_so3_jit`` is the same source compiled with ``numba.njit``.
     """
+    if len(w) != 3:
+        raise ValueError("exp_so3: w must be a 3-vector (rotation vector in rad)")
     w0 = w[0] * 1.0
     w1 = w[1] * 1.0
     w2 = w[2] * 1.0

@@ -165,3 +165,8 @@ def test_frame_rejects_bad_input():
         F.inverse(E)
     with pytest.raises(ValueError, match="S is not skew-symmetric"):
         F.unskew(np.eye(3))
+    for exp in (F.exp_so3, F.exp_so3_jit):
+        with pytest.raises(ValueError, match="w must be a 3-vector"):
+            exp(np.zeros(4))
+    with pytest.raises(ValueError, match="xi must be a finite 6-vector"):
+        F.exp_se3(np.zeros(3))
