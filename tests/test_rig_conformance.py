@@ -259,3 +259,11 @@ def test_program_1_sweep(rig):
     i_lo = np.nonzero(np.abs(w[:i_hi] - lo) < 3)[0][-1]
     assert abs((t[i_hi] - t[i_lo]) - 0.8) <= 0.010, t[i_hi] - t[i_lo]
     assert rig.status()["state"] == "DONE1"
+
+
+def test_client_recovers_from_a_partial_line_left_at_the_rig(rig):
+    """Stray bytes without a line end (e.g. a cable glitch) corrupt the next request; the rig
+    answers ERR with seq '-', the client resynchronises (newline, drain, PING) and the request succeeds."""
+    rig.port.write(b"SERV")
+    assert rig.ping()
+    assert rig.status()["state"] == "IDLE"

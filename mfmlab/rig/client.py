@@ -149,6 +149,13 @@ class Rig:
         self.sleep(0.02)
         self.port.reset_input_buffer()
 
+    def _recover(self) -> None:
+        """After a failed exchange: resync, then one PING whose reply (if any) is read and dropped."""
+        self._resync()
+        self.port.write(encode_request("PING", self._next_seq()))
+        self.port.readline()
+        self.port.reset_input_buffer()
+
     def request(self, command: str, *args: int) -> Reply:
         """Send one request and return its ``OK`` reply.
 
@@ -157,7 +164,9 @@ class Rig:
         RigCommandError
             The rig answered ``ERR`` with the request's own sequence number (e.g. out of range).
         RigTimeout
-            No valid reply after ``retries`` attempts (each: resync, resend with a new seq).
+            No valid reply after ``retries`` attempts (after each failure: newline, drain, PING,
+            then the request again with a new seq).  A request whose reply was lost may thus run
+            twice; RUN then restarts its program.
         """
         last = "no reply"
         for _ in range(self.retries):
@@ -167,17 +176,17 @@ class Rig:
             raw = self.port.readline()
             if not raw.endswith(b"\n"):
                 last = f"timeout after {raw!r}"
-                self._resync()
+                self._recover()
                 continue
             try:
                 reply = parse_reply(raw)
             except ProtocolError as e:
                 last = f"garbled reply {raw!r} ({e})"
-                self._resync()
+                self._recover()
                 continue
             if reply.seq != seq:
                 last = f"reply {raw!r} does not answer seq {seq}"
-                self._resync()
+                self._recover()
                 continue
             if not reply.ok:
                 raise RigCommandError(reply, line.decode().strip())

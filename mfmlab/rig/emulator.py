@@ -128,6 +128,7 @@ class RigEmulator:
     def __init__(self, *, rotor_rpm: float | None = None, barge="LC0", waves=None,
                  dt: float = 1e-3) -> None:  # s
         self.t = 0.0
+        self._boot_t = 0.0         # s, time of the last (re)boot: the board clock counts from here
         self._frames = 0
         self._state = 0
         self._angle = 0            # mrad, commanded (what STATUS reports)
@@ -247,7 +248,7 @@ class RigEmulator:
         self._next_pulse = pulse_us_for(self._angle)
 
     def _ms(self) -> int:
-        return int((self.t - getattr(self, "_boot_t", 0.0)) * 1000 + 1e-9)
+        return int((self.t - self._boot_t) * 1000 + 1e-9)
 
     # --- the line protocol ----------------------------------------------------------------
     def feed(self, data: bytes) -> bytes:
