@@ -32,7 +32,7 @@ from mfmlab.logbook import Logbook
 lb = Logbook.open(sys.argv[1])
 with lb._db.write("holding the lock for the test"):
     print("locked", flush=True)
-    time.sleep(float(sys.argv[2]))
+    sys.stdin.readline()  # hold until the test says so
 print("released", flush=True)
 """
 
@@ -40,8 +40,8 @@ REQUIRED = ["session_id", "kind", "lc", "status", "raw_sha256", "sample_rate_hz"
 
 
 def _spawn(script: str, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", script, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    return subprocess.Popen([sys.executable, "-c", script, *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
 
 
 def _wait_line(proc: subprocess.Popen, word: str) -> str:
@@ -122,10 +122,13 @@ def test_two_importers_at_once(campaign, tmp_path):
 
 def test_second_writer_gets_logbook_busy_naming_the_holder(campaign):
     """While another process holds the write lock, a writer with a 0.3 s busy timeout gets
-    LogbookBusy naming the holder's pid and what it is doing; with a 20 s timeout it waits for the
-    holder to finish and then succeeds. Readers are not blocked meanwhile (WAL)."""
+    LogbookBusy naming the holder's pid and what it is doing; a writer with a 60 s timeout waits
+    (it is still blocked while the lock is held) and succeeds once the holder releases. Readers are
+    not blocked meanwhile (WAL)."""
+    import threading
+
     db, files = campaign
-    holder = _spawn(HOLDER, str(db), "2.0")
+    holder = _spawn(HOLDER, str(db))
     _wait_line(holder, "locked")
     try:
         with Logbook.open(db, busy_timeout=0.3) as lb:
@@ -134,9 +137,26 @@ def test_second_writer_gets_logbook_busy_naming_the_holder(campaign):
                 lb.import_run(files[0], kind="decay", lc="LC0")
         msg = str(err.value)
         assert f"pid {holder.pid}" in msg and "holding the lock for the test" in msg and "still running" in msg
-        with Logbook.open(db, busy_timeout=20.0) as lb:
-            rid = lb.import_run(files[0], kind="decay", lc="LC0")
-        assert holder.poll() is not None or holder.stdout.readline().startswith("released")
+        result: dict = {}
+
+        def patient() -> None:
+            try:
+                with Logbook.open(db, busy_timeout=60.0) as lb2:
+                    result["id"] = lb2.import_run(files[0], kind="decay", lc="LC0")
+            except Exception as exc:  # noqa: BLE001 (asserted below)
+                result["error"] = repr(exc)
+
+        waiter = threading.Thread(target=patient)
+        waiter.start()
+        waiter.join(timeout=1.0)
+        assert waiter.is_alive() and not result, f"the second writer did not wait for the lock: {result}"
+        holder.stdin.write("release\n")
+        holder.stdin.flush()
+        waiter.join(timeout=60)
+        assert result.get("id") == 1, result
+        _wait_line(holder, "released")
     finally:
+        if holder.poll() is None:
+            holder.stdin.close()
         holder.wait(timeout=30)
-    assert list(_check_consistent(db).index) == [rid]
+    assert list(_check_consistent(db).index) == [1]
