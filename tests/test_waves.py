@@ -127,3 +127,17 @@ def test_bad_input():
     short = pd.Series(np.sin(np.arange(200) / 20), index=pd.Index(np.arange(200) / 100, name="t"))
     with pytest.raises(ValueError, match="record too short for 1/3-significant"):
         W.motion_statistics(short)
+
+
+def test_periodogram_matches_scipy_and_parseval():
+    """Our rfft periodogram equals scipy.signal.periodogram (detrend='constant') to 1e-12 relative, for
+    even and odd lengths, and Σ S Δf equals the variance (Parseval) to 1e-12."""
+    from scipy import signal
+
+    rng = np.random.default_rng(0)
+    for n in (1000, 1001):
+        x = rng.normal(size=n) + 3.0
+        f, s = W.periodogram(x, fs=20.0)
+        f2, s2 = signal.periodogram(x, fs=20.0, detrend="constant")
+        assert np.allclose(f, f2) and np.allclose(s, s2, rtol=1e-12, atol=1e-15 * s2.max())
+        assert abs(np.sum(s) * (f[1] - f[0]) / np.var(x) - 1) < 1e-12

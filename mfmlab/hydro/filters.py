@@ -40,7 +40,9 @@ def dominant_frequency(x: pd.Series) -> float:
         raise ValueError(f"record too short: {int(ok.sum())} valid samples, no dominant frequency")
     t = np.arange(len(y))
     y = np.interp(t, t[ok], y[ok])
-    f, p = signal.periodogram(np.diff(y), fs=fs)
+    d = np.diff(y)
+    p = np.abs(np.fft.rfft(d - d.mean())) ** 2
+    f = np.fft.rfftfreq(len(d), 1.0 / fs)
     return float(f[1:][np.argmax(p[1:])])
 
 

@@ -29,7 +29,7 @@ from scipy import optimize, signal
 __all__ = [
     "pierson_moskowitz", "jonswap", "spectral_moment", "hs_from_spectrum", "tp_from_spectrum",
     "tz_from_spectrum", "response_spectrum", "record_spectrum", "significant_value",
-    "highest_third_mean", "synthesize", "fit_jonswap", "to_omega_spectrum", "motion_statistics",
+    "highest_third_mean", "periodogram", "synthesize", "fit_jonswap", "to_omega_spectrum", "motion_statistics",
 ]
 
 G = 9.81  # m/s^2
@@ -167,10 +167,22 @@ def record_spectrum(x: pd.Series | np.ndarray, *, fs: float | None = None, metho
     """
     x, fs = _series(x, fs)
     if method == "periodogram":
-        return signal.periodogram(x, fs=fs, window="boxcar", detrend="constant", scaling="density")
+        return periodogram(x, fs=fs)
     if method == "welch":
         return signal.welch(x, fs=fs, nperseg=nperseg or min(len(x), int(64 * fs)), scaling="density")
     raise ValueError(f"record_spectrum: method must be 'periodogram' or 'welch', got {method!r}")
+
+
+def periodogram(x: np.ndarray, *, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided periodogram (boxcar, mean removed) in unit²/Hz: S_k = 2|X_k|² / (fs N), S_0 and the
+    Nyquist bin not doubled, so that Σ S_k Δf = variance exactly (Parseval). Same as
+    ``scipy.signal.periodogram(x, fs, detrend="constant")``, by a plain real FFT (faster on long records)."""
+    x = np.asarray(x, dtype=float)
+    n = len(x)
+    X = np.fft.rfft(x - x.mean())
+    s = np.abs(X) ** 2 / (fs * n)
+    s[1:(n + 1) // 2] *= 2.0  # one-sided: double all but DC (and Nyquist for even n)
+    return np.fft.rfftfreq(n, 1.0 / fs), s
 
 
 def significant_value(x: pd.Series | np.ndarray, *, fs: float | None = None) -> float:
@@ -331,7 +343,7 @@ def motion_statistics(x: pd.Series, *, cutoff_hz: float | None = None,  # Hz
     y, spikes = despike(x.astype(float))
     y = fill_gaps(y.to_frame(), max_gap_s=default_max_gap(y) if max_gap_s is None else max_gap_s).iloc[:, 0]
     fs = sampling_frequency(y)
-    f, p = signal.periodogram(np.diff(y.to_numpy()), fs=fs)
+    f, p = periodogram(np.diff(y.to_numpy()), fs=fs)
     f_dom = float(f[1:][np.argmax(p[1:])])
     duration = float(y.index[-1] - y.index[0])
     if duration * f_dom < min_cycles:
