@@ -312,3 +312,25 @@ def test_thesis_case_multibody_equals_corrected_and_printed_differs(barge):
     assert np.abs(printed["omega2"] - corr["omega2"]).max() > 1e-3
     with pytest.raises(ValueError, match="model must be"):
         run_thesis_case(model="typo")
+
+
+def test_step_rk4_reproduces_the_torque_free_symmetric_top():
+    """A free axisymmetric body (J1 = J2) without gravity: ω3 is constant and (ω1, ω2) turns at
+    λ = (J3 − J1) ω3 / J1 (closed form). CompiledEOM.step_rk4 over 2 s matches ω to 1e-12 rad/s
+    (RK4); the eq 104 attitude update with the mid-step ω is second order, so the inertial angular
+    momentum error is < 1e-8 relative at Δt = 1 ms and drops by 4 ± 1 when Δt is halved."""
+    J1, J3 = 2.0, 3.0
+    eom = compile_tree(BodyTree(g=0.0).add("top", mass=1.0, inertia=[J1, J1, J3], joint=Free()))
+    w0 = np.array([0.3, 0.0, 2.0])
+    lam = (J3 - J1) * w0[2] / J1
+    want = [0.3 * np.cos(lam * 2.0), 0.3 * np.sin(lam * 2.0), 2.0]
+    errs = []
+    for dt in (1e-3, 5e-4):
+        q, u = eom.make_state(omega=w0)
+        H0 = eom.angular_momentum(q, u)
+        for _ in range(int(round(2.0 / dt))):
+            q, u = eom.step_rk4(q, u, dt)
+        assert np.abs(u[3:6] - want).max() < 1e-12
+        errs.append(np.linalg.norm(eom.angular_momentum(q, u) - H0) / np.linalg.norm(H0))
+    assert errs[0] < 1e-8
+    assert 3.0 < errs[0] / errs[1] < 5.0, errs
