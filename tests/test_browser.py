@@ -13,6 +13,7 @@ it should.
 """
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import re
@@ -58,21 +59,32 @@ def lab(tmp_path_factory):
     root = copy_course(ROOT, tmp / "course")  # the server writes outputs here, never into the repository
     paths = probes.write_probes(root)
     t0 = time.perf_counter()
-    server = JupyterLabServer(root, tmp / "state").start()
-    pw = sync_playwright().start()
-    try:
+    with contextlib.ExitStack() as stack:
+        stack.callback(_report_times)
+        # `jupyter labextension list` takes seconds: run it beside the server start, read it in its test.
+        listing = subprocess.Popen([sys.executable, "-m", "jupyter", "labextension", "list"], stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True, stdin=subprocess.DEVNULL)
+        stack.callback(_end_process, listing)
+        server = JupyterLabServer(root, tmp / "state")
+        stack.callback(server.stop)
+        server.start()
+        pw = sync_playwright().start()
+        stack.callback(pw.stop)
         context = launch(pw, tmp / "chromium-profile")
+        stack.callback(context.close)
         page = context.pages[0] if context.pages else context.new_page()
         page.set_default_timeout(30_000)  # ms
         lab = LabPage(page, server, SHOTS)
         lab.probe_paths = paths
+        lab.labextension_listing = listing
         TIMES["start server + browser"] = time.perf_counter() - t0
         yield lab
-        context.close()
-    finally:
-        pw.stop()
-        server.stop()
-        _report_times()
+
+
+def _end_process(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait()
 
 
 @pytest.fixture(autouse=True)
@@ -157,9 +169,8 @@ def test_changed_pixels_counts_exactly():
 def test_lab_has_widget_extensions_and_course_kernel(lab):
     """JupyterLab from .venv lists the ipywidgets 8 front end (jupyterlab_widgets) and ipympl, enabled and OK, and
     its server offers the kernel ``mfmlab`` running the test interpreter."""
-    out = subprocess.run([sys.executable, "-m", "jupyter", "labextension", "list"], capture_output=True, text=True,
-                         timeout=60)
-    listing = re.sub(r"\x1b\[[0-9;]*m", "", out.stdout + out.stderr)  # drop colour codes
+    out, _ = lab.labextension_listing.communicate(timeout=60)  # started by the fixture
+    listing = re.sub(r"\x1b\[[0-9;]*m", "", out)  # drop colour codes
     manager = re.search(r"@jupyter-widgets/jupyterlab-manager v(\d+)\.\S+ enabled OK", listing)
     assert manager, f"the ipywidgets front end is not enabled in JupyterLab:\n{listing}"
     assert manager.group(1) == "5", f"jupyterlab-manager v{manager.group(1)}.x does not pair with ipywidgets 8"
@@ -171,9 +182,11 @@ def test_lab_has_widget_extensions_and_course_kernel(lab):
 
 
 # -- the harness, proven on notebooks the test writes ---------------------------------------------------------------
-def test_probe_slider_redraws_figure(lab):
-    """A keyboard move of a ``continuous_update=False`` slider redraws the ``mfmlab-figure`` image; reading the
-    figure twice without a move gives identical bytes and 0 changed pixels (so the comparison can tell)."""
+def test_probe_slider_redraws_figure_and_animation_plays(lab):
+    """A keyboard move of a ``continuous_update=False`` slider redraws the ``mfmlab-figure`` image, and reading the
+    figure twice without a move gives identical bytes and 0 changed pixels (so the comparison can tell). A 3D
+    ``FuncAnimation.to_jshtml()`` output shows its frame image (180 x 180 px) and controls, and Play changes the
+    frame."""
     from browser.lab import changed_pixels
 
     _open_and_run(lab, lab.probe_paths["widget"])
@@ -189,41 +202,28 @@ def test_probe_slider_redraws_figure(lab):
     assert lab.image_bytes(img) == before and changed_pixels(shot_before, img.screenshot()) == 0.0
     assert img.evaluate("i => [i.naturalWidth, i.naturalHeight]") == list(probes.WIDGET_PX)
     assert lab.readout(slider) == "10.00"
-
-    lab.move_slider(slider, "ArrowRight")
-    src = lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
-    assert lab.readout(slider) == "11.00"  # one step of 1.0
-    lab.move_slider(slider, "End")
-    lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
-    assert lab.readout(slider) == "100.00"  # the maximum
+    for key, value in (("ArrowRight", "11.00"), ("PageUp", "16.00"), ("End", "100.00")):  # 1 step, 5 steps, max
+        lab.move_slider(slider, key)
+        src = lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)
+        assert lab.readout(slider) == value, f"after {key}"
     after, shot_after = lab.image_bytes(img), img.screenshot()
     lab.shot("probe-widget-after", output)
     assert after != before
     assert changed_pixels(shot_before, shot_after) > 0.01, "the redrawn figure looks the same as before"
-    assert lab.problems() == []
-    lab.save_and_close()
 
-
-def test_probe_animation_renders_and_plays(lab):
-    """A 3D ``FuncAnimation.to_jshtml()`` output shows its frame image (180 x 180 px) and controls, and Play
-    changes the frame."""
-    from browser.lab import changed_pixels
-
-    _open_and_run(lab, lab.probe_paths["animation"])
-    assert lab.problems() == []
     anims = lab.animations()
     assert anims.count() == 1
     anim = anims.first
-    img = anim.locator("img[id^='_anim_img']")
-    assert img.evaluate("i => [i.naturalWidth, i.naturalHeight]") == list(probes.ANIMATION_PX)
+    frame = anim.locator("img[id^='_anim_img']")
+    assert frame.evaluate("i => [i.naturalWidth, i.naturalHeight]") == list(probes.ANIMATION_PX)
     for title in ("Play", "Pause", "Next frame", "First frame"):
         assert anim.locator(f"button[title='{title}']").is_visible(), f"animation button {title!r} not shown"
     first, later = lab.play_until_frame_changes(anim)
     assert first.startswith("data:image/png;base64,") and later != first, "Play did not change the frame"
     anim.locator("button[title='First frame']").click()
-    shot_first = img.screenshot()
+    shot_first = frame.screenshot()
     anim.locator("button[title='Next frame']").click()
-    assert changed_pixels(shot_first, img.screenshot()) > 0.001, "the next frame looks the same as the first"
+    assert changed_pixels(shot_first, frame.screenshot()) > 0.001, "the next frame looks the same as the first"
     lab.shot("probe-animation", anim)
     assert lab.problems() == []
     lab.save_and_close()
@@ -273,9 +273,9 @@ def _check_widget_notebook(lab, nb: Path, required: tuple[str, ...], optional: t
             lab.shot(f"{stem}-figure-before", output)
         before, src, shot_before, value = lab.image_bytes(img), img.get_attribute("src"), img.screenshot(), \
             lab.readout(slider)
-        lab.move_slider(slider, "End")
+        lab.move_slider(slider, "PageUp")  # 5 steps: a move a student makes, not a jump to an extreme
         if lab.readout(slider) == value:  # it already sat at its maximum
-            lab.move_slider(slider, "Home")
+            lab.move_slider(slider, "PageDown")
         new_value = lab.readout(slider)
         assert new_value != value, f"{nb.name}: slider {desc!r} did not move from {value}"
         lab.wait_image_change(img, src, timeout=REDRAW_TIMEOUT)

@@ -2,7 +2,7 @@
 
 ``widget``    a FloatSlider "Rotor speed [rad/s]" (``continuous_update=False``) in an ``mfmlab-controls`` box that
               redraws an ``ipywidgets.Image`` of class ``mfmlab-figure`` (320 x 240 px: 4 x 3 in at 80 dpi).
-``animation`` a 3D ``FuncAnimation.to_jshtml()`` of 8 frames (180 x 180 px: 3 x 3 in at 60 dpi).
+              Its second cell shows a 3D ``FuncAnimation.to_jshtml()`` of 8 frames (180 x 180 px: 3 x 3 in at 60 dpi).
 ``broken``    a widget whose front-end module does not exist, a widget view without a model, then a cell that
               raises: every detector must fire.
 """
@@ -98,8 +98,7 @@ display({"application/vnd.jupyter.widget-view+json": {"model_id": "0" * 32, "ver
 BROKEN_CELL = 'raise ValueError("probe: this cell fails on purpose")\n'
 
 PROBES: dict[str, list[str]] = {
-    "widget": [WIDGET],
-    "animation": [ANIMATION],
+    "widget": [WIDGET, ANIMATION],
     "broken": [BROKEN_WIDGET, ORPHAN_VIEW, BROKEN_CELL],
 }
 
