@@ -363,7 +363,7 @@ class Logbook(MaintenanceMixin):
 
     # -- querying and rejecting -----------------------------------------------------------------
     def runs(self, *, kind: str | None = None, lc: str | None = None, heading: str | None = None,
-             status: str | None = None) -> pd.DataFrame:
+             status: str | None = None, _run_id: int | None = None) -> pd.DataFrame:
         """Runs as a DataFrame indexed by ``run_id`` (filters combine with AND)."""
         r, c, s = T["runs"], T["configurations"], T["sessions"]
         cols = {"run_id": r.c.id, "date": s.c.date, "lc": c.c.lc, "draft_m": c.c.draft_m, "gm_m": c.c.gm_m,
@@ -374,6 +374,8 @@ class Logbook(MaintenanceMixin):
                                  ("status", status, r.c.status)):
             if value is not None:
                 q = q.where(col == (value.upper() if name in ("lc", "heading") else value))
+        if _run_id is not None:
+            q = q.where(r.c.id == int(_run_id))
         with self._db.read() as conn:
             df = pd.DataFrame(conn.execute(q.order_by(r.c.id)).mappings().all(), columns=["run_id", *RUN_COLUMNS])
         for col in INT_COLUMNS:
@@ -384,7 +386,7 @@ class Logbook(MaintenanceMixin):
 
     def run(self, run_id: int) -> pd.Series:
         """One run's record (raises :class:`UnknownRunError` for an unknown id)."""
-        df = self.runs()
+        df = self.runs(_run_id=run_id)
         if int(run_id) not in df.index:
             raise UnknownRunError(f"run: no run {run_id} in {self.location}; see `mfmlab log list`")
         return df.loc[int(run_id)]
