@@ -23,7 +23,7 @@ import nbformat
 from mfmlab.grading.layout import (BEGIN, HIDDEN_TAG, VISIBLE_TAG, NotebookLayoutError, cell_tags,
                                    read_notebook, solution_regions)
 
-__all__ = ["STUB", "MARKDOWN_STUB", "make_exercise", "exercise_text", "tests_module_text",
+__all__ = ["STUB", "MARKDOWN_STUB", "make_exercise", "exercise_text", "bundle_text",
            "solution_notebooks", "assign"]
 
 STUB = "raise NotImplementedError"
@@ -88,7 +88,7 @@ def exercise_text(path: Path) -> str:
     return _write_text(make_exercise(read_notebook(path), path.name))
 
 
-def tests_module_text(path: Path) -> str:
+def bundle_text(path: Path) -> str:
     """Every ``tests`` and ``hidden-tests`` cell of solution notebook ``path`` as one module."""
     nb = read_notebook(path)
     parts = [f'"""Tests of {path.name} (visible and hidden), written by `mfmlab assign`. '
@@ -150,7 +150,7 @@ def assign(source: Path, out: Path, *, tests_out: Path | None = None, check_only
     """
     notebooks = solution_notebooks(source)
     texts = {out / p.name: exercise_text(p) for p in notebooks}  # all parse before anything is written
-    bundles = {tests_out / (p.stem + ".py"): tests_module_text(p) for p in notebooks} if tests_out else {}
+    bundles = {tests_out / (p.stem + ".py"): bundle_text(p) for p in notebooks} if tests_out else {}
     if check_only:
         return [str(p) for p, t in {**texts, **bundles}.items() if not p.exists() or p.read_text() != t]
     changed = []

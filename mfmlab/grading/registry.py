@@ -160,6 +160,9 @@ def test(question: str, *, points: float = 1.0, hint: str = "") -> Callable[[Tes
     return deco
 
 
+test.__test__ = False  # the decorator is not a test itself: pytest must not collect it where it is imported
+
+
 def registered(question: str | None = None) -> list[TestSpec]:
     """The registered tests, of one question or of all, in registration order."""
     return [s for s in _REGISTRY.values() if question is None or s.question == question]
