@@ -281,6 +281,9 @@ def test_make_state_rejects_a_non_rotation(barge):
         barge.make_state(R=np.diag([1.0, 2.0, 1.0]))
     with pytest.raises(ValueError, match="rates must have 4 entries"):
         barge.make_state(rates=[1.0])
+    q, u = barge.make_state()
+    with pytest.raises(ValueError, match=r"locked: \['gimbal3'\] are not joints"):
+        barge.accelerations(q, u, locked=("gimbal3",))
 
 
 def test_b_column_finite_difference_helper_matches_b(barge_offset):

@@ -112,6 +112,9 @@ class CompiledEOM:
     def accelerations(self, q, u, *, tau=None, force=None, moment=None, locked=()) -> np.ndarray:
         """u̇ from eq 80; joints named in ``locked`` are held (their rate derivative is 0, the needed
         torque is a workless constraint)."""
+        bad = set(locked) - set(self.joints)
+        if bad:
+            raise ValueError(f"locked: {sorted(bad)} are not joints of this tree; joints are {self.joints}")
         Ms = self.mass_matrix(q)
         rhs = self.rhs_terms(q, u, tau=tau, force=force, moment=moment)
         free = [i for i, nm in enumerate(self.names) if nm not in set(locked)]
