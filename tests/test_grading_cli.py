@@ -1,0 +1,83 @@
+"""`mfmlab grade` end to end: zip input, gradebook columns, missing work, exit codes.
+
+Grades the fixture notebook tests/data/grading/grading-demo.ipynb (6 points); exact points.
+"""
+from __future__ import annotations
+
+import csv
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from mfmlab.cli import main
+from mfmlab.grading.batch import extract_zip
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "tests" / "data" / "grading" / "grading-demo.ipynb"
+
+
+@pytest.fixture
+def course(tmp_path):
+    assert main(["assign", str(DEMO), "--out", str(tmp_path / "ex"), "--tests-out", str(tmp_path / "tests")]) == 0
+    subs = tmp_path / "class" / "submissions"
+    for student, src in (("alice", DEMO), ("bob", tmp_path / "ex" / DEMO.name)):
+        (subs / student).mkdir(parents=True)
+        shutil.copyfile(src, subs / student / DEMO.name)
+    (subs / "carol").mkdir()
+    (subs / "carol" / "notes.txt").write_text("forgot the notebook")
+    return tmp_path
+
+
+def test_console_script_grades_a_zip(course):
+    """A zip wrapping the class in one folder; alice = solution (6), bob = exercise (0), carol
+    handed nothing in (status missing, 0 of 6); exit code 0; one feedback file per student."""
+    archive = course / "class.zip"
+    with zipfile.ZipFile(archive, "w") as zf:
+        for p in sorted((course / "class").rglob("*")):
+            zf.write(p, p.relative_to(course / "class"))
+    exe = Path(sys.executable).with_name("mfmlab")
+    out = subprocess.run([str(exe), "grade", str(archive), "--tests", str(course / "tests"),
+                          "--out", str(course / "gb.csv"), "--jobs", "2", "--no-progress"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    rows = {r["student"]: r for r in csv.DictReader((course / "gb.csv").open())}
+    assert list(next(csv.reader((course / "gb.csv").open()))) == [
+        "student", "notebook", "status", "q1", "q2", "total", "possible", "seconds", "notes"]
+    assert (rows["alice"]["status"], rows["alice"]["q1"], rows["alice"]["q2"], rows["alice"]["total"]) == ("ok", "3", "3", "6")
+    assert (rows["bob"]["status"], rows["bob"]["total"], rows["bob"]["possible"]) == ("ok", "0", "6")
+    assert (rows["carol"]["status"], rows["carol"]["total"], rows["carol"]["possible"]) == ("missing", "0", "6")
+    assert sorted(p.name for p in (course / "feedback").iterdir()) == ["alice.txt", "bob.txt", "carol.txt"]
+    assert "not answered yet" in (course / "feedback" / "bob.txt").read_text()
+
+
+def test_unsafe_zip_is_refused(tmp_path):
+    archive = tmp_path / "evil.zip"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("../../etc/evil.ipynb", "{}")
+    with pytest.raises(ValueError, match=r"member '\.\./\.\./etc/evil\.ipynb' has an unsafe path"):
+        extract_zip(archive, tmp_path / "x")
+
+
+def test_usage_errors_exit_2(course, capsys):
+    assert main(["grade", str(course / "class" / "submissions"), "--tests", str(course / "nothing"),
+                 "--out", str(course / "gb.csv")]) == 2
+    assert "holds no test bundles" in capsys.readouterr().err
+    assert main(["grade", str(course / "nope"), "--tests", str(course / "tests"), "--out", str(course / "gb.csv")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["grade", str(course / "class" / "submissions"), "--tests", str(course / "tests"),
+                 "--out", str(course / "gb.csv"), "--timeout", "0"]) == 2
+    assert "timeout_s must be > 0" in capsys.readouterr().err
+
+
+def test_broken_test_bundle_leaves_submissions_ungraded_and_exit_1(course, capsys):
+    """A bundle that fails to load is the grader's problem: rows say 'ungraded' and the exit code is 1."""
+    (course / "tests" / "grading-demo.py").write_text("import no_such_module_xyz\n")
+    rc = main(["grade", str(course / "class" / "submissions"), "--tests", str(course / "tests"),
+               "--out", str(course / "gb.csv"), "--no-progress"])
+    assert rc == 1
+    rows = {r["student"]: r for r in csv.DictReader((course / "gb.csv").open())}
+    assert rows["alice"]["status"] == "ungraded" and "no_such_module_xyz" in rows["alice"]["notes"]
