@@ -15,7 +15,7 @@ from mfmlab.frames import skew
 
 __all__ = ["ERRATA", "table", "exp_so3_printed", "reduced_rows_printed", "omega_dot_printed",
            "thesis_inertias", "eq32_printed", "eq46_printed", "eq47_printed", "eq40_printed",
-           "eq41_printed", "eq42_printed", "eq56_printed", "gyro_motion_printed", "eq96_printed_names",
+           "eq41_printed", "eq42_printed", "eq34_printed", "eq56_printed", "gyro_motion_printed", "eq96_printed_names",
            "REDUCED_ERRATA"]
 
 # (equation, printed, correct, how found)
@@ -39,6 +39,8 @@ ERRATA: list[tuple[str, str, str, str]] = [
     ("41–42", "E^(Σ)⁻¹ upper right −R^(Σ)ᵀ x_c^(1); Ė^(Σ) upper right ẋ_c^(1)",
      "−R^(Σ)ᵀ (x_c^(1) + R^(1) s^(β/1)); ẋ_c^(1) + Ṙ^(1) s^(β/1)",
      "the printed forms drop the gimbal offset of eq 19 (they hold only once s^(β/1) = 0 is assumed before eq 52)"),
+    ("34", "ṙ_C^(β) = e^I ẋ_C^(1)", "ṙ_C^(β) = e^I (ẋ_C^(1) + R^(1) ω̂^(1) s^(β/1))",
+     "the second column of eq 30 carries ω̂^(1) s^(β/1); the printed form holds only for s^(β/1) = 0 (assumed later, before eq 52)"),
     ("56", "H_C^(α) = J_C^(α) ẋ_C^(α)", "H_C^(α) = J_C^(α) ω^(α)", "dimensional check; angular momentum of a spinning rotor at rest"),
     ("89–90", "ψ̇^(3) = ψ̇^(5), ψ^(3) = ψ^(5); φ̇^(3) = φ̇^(5), φ^(3) = φ^(5)",
      "ψ̇^(3) = −ψ̇^(5); φ^(2) = −φ^(4) (gimbals are bodies 2 and 4; 'opposite prescribed' in the text)",
@@ -146,7 +148,12 @@ def eq40_printed(E_sigma, E_rel) -> np.ndarray:
 
 
 def eq41_printed(R1, R_gimbal_rel, R_rotor_rel, x1) -> np.ndarray:
-    """E^(Σ)⁻¹ as printed in eq 41 (no gimbal offset). Correct: :func:`mfmlab.frames.inverse` of E^(Σ)."""
+    """E^(Σ)⁻¹ as printed in eq 41 (no gimbal offset). Correct: :func:`mfmlab.frames.inverse` of E^(Σ).
+
+    Parameters
+    ----------
+    R1, R_gimbal_rel, R_rotor_rel : (3, 3) rotations R^(1), R^(β/1), R^(Σ/β).  x1 : 3 floats, m (barge CG).
+    """
     Rt = (np.asarray(R1) @ np.asarray(R_gimbal_rel) @ np.asarray(R_rotor_rel)).T
     Ei = np.eye(4)
     Ei[:3, :3] = Rt
@@ -155,12 +162,30 @@ def eq41_printed(R1, R_gimbal_rel, R_rotor_rel, x1) -> np.ndarray:
 
 
 def eq42_printed(R1_dot, R_gimbal_rel, R_rotor_rel, R1, Rg_dot, Rr_dot, x1_dot) -> np.ndarray:
-    """Ė^(Σ) as printed in eq 42 (upper right ẋ_c^(1), no offset term)."""
+    """Ė^(Σ) as printed in eq 42 (upper right ẋ_c^(1), no offset term).
+
+    Parameters
+    ----------
+    R1_dot, Rg_dot, Rr_dot : (3, 3) time derivatives of R^(1), R^(β/1), R^(Σ/β), 1/s.
+    R_gimbal_rel, R_rotor_rel, R1 : (3, 3) rotations.  x1_dot : 3 floats, m/s.
+    """
     R1, Rg, Rr = (np.asarray(a, dtype=float) for a in (R1, R_gimbal_rel, R_rotor_rel))
     Ed = np.zeros((4, 4))
     Ed[:3, :3] = np.asarray(R1_dot) @ Rg @ Rr + R1 @ np.asarray(Rg_dot) @ Rr + R1 @ Rg @ np.asarray(Rr_dot)
     Ed[:3, 3] = np.asarray(x1_dot, dtype=float)  # eq 42 as printed
     return Ed
+
+
+def eq34_printed(x1_dot, R1, omega1, s) -> np.ndarray:
+    """Eq 34 as printed: the gimbal CG velocity ẋ_C^(β) = ẋ_C^(1) (m/s, inertial), whatever the offset.
+
+    Parameters
+    ----------
+    x1_dot : 3 floats, m/s (barge CG velocity, inertial).  R1 : (3, 3) barge attitude.
+    omega1 : 3 floats, rad/s (barge axes).  s : 3 floats, m (offset s^(β/1), barge axes, eq 19).
+    Correct: ẋ_C^(1) + R^(1) (ω^(1) × s^(β/1)) (eq 30).
+    """
+    return np.asarray(x1_dot, dtype=float).copy()  # eq 34 as printed
 
 
 def eq56_printed(J, xdot) -> np.ndarray:

@@ -150,6 +150,19 @@ def test_eqs_41_42_printed_drop_the_gimbal_offset():
     assert np.abs(corrected - Ed).max() < 1e-8
 
 
+def test_eq34_printed_gimbal_velocity_drops_the_offset():
+    """With a gimbal offset s^(2/1) ≠ 0, B·u of the compiled tree gives the gimbal CG velocity
+    ẋ^(1) + R^(1)(ω^(1) × s) (eq 30, to 1e-14); the printed eq 34 (ẋ^(1) alone) is off by > 0.01 m/s."""
+    s = np.array([0.3, -0.1, 0.2])
+    eom = compile_tree(gyro_barge_tree(gimbal_offset=tuple(s)))
+    R = Rotation.from_rotvec([0.2, -0.3, 0.1]).as_matrix()
+    xd, w = np.array([0.5, 0.1, -0.2]), np.array([0.1, 0.4, -0.3])
+    q, u = eom.make_state(R=R, xdot=xd, omega=w, angles=(0.3, -0.3, 0.0, 0.0))
+    v_gimbal = eom.body_velocities(q, u)[1, :3]
+    assert np.abs(v_gimbal - (xd + R @ np.cross(w, s))).max() < 1e-14
+    assert np.abs(v_gimbal - errata.eq34_printed(xd, R, w, s)).max() > 0.01
+
+
 def test_eq56_printed_momentum_misses_a_spinning_rotor(barge):
     """A barge at rest with its rotors spinning at ±1100 rad/s, gimbals at 0: each rotor has angular
     momentum J3 ψ̇ (eq 56 with ω) ≠ 0, the printed J ẋ_C is 0. Truth: CompiledEOM.angular_momentum
