@@ -145,6 +145,10 @@ class CompiledEOM:
         only rows 4–6 of eq 80 are solved: M*_ωω ω̇ = −(N*u − F*)_ω − M*_ωj θ̈. With ``translation=True``
         rows 1–6 are solved for (ẍ, ω̇).
 
+        Gravity acts on every body (eq 72): pass the buoyancy (eq 73) in ``force`` for a floating barge.
+        With gyros offset from the barge CG their weight also has a moment about it, which rows 4–6
+        contain; build the tree with ``g=0`` to leave it out.
+
         Parameters
         ----------
         R : (3, 3) barge attitude.  omega : 3 floats, rad/s, barge axes.
