@@ -361,3 +361,22 @@ def test_import_many_and_sqlite_url(tmp_path):
         assert list(lb.runs(heading="DIR3")["original_name"]) == ["r0.tsv", "r1.tsv", "r2.tsv"]
     with pytest.raises(ValueError, match="^db:"):
         Logbook.open("mysql://x/y")
+
+
+def test_cli_import_stops_at_first_bad_file_and_reports(tmp_path, capsys):
+    """`mfmlab log import a bad b`: a is imported and listed, the bad file stops the import with an
+    error naming it, b is not imported (exit 1); re-running with the fixed list imports b."""
+    db = str(tmp_path / "lb")
+    a, b = (str(write_qtm_fixture(tmp_path / f"{n}.tsv", seed=80 + i)) for i, n in enumerate("ab"))
+    bad = tmp_path / "bad.tsv"
+    bad.write_text("not a QTM file\n")
+    assert main(["log", "init", db]) == 0
+    assert main(["log", "session", "new", "--db", db, "--operator", "A", "--tank", "T"]) == 0
+    capsys.readouterr()
+    assert main(["log", "import", "--db", db, a, str(bad), b, "--kind", "decay", "--lc", "LC0", "--no-progress"]) == 1
+    out, err = capsys.readouterr()
+    assert out.splitlines() == [f"run 1\t{a}"]
+    assert "bad.tsv" in err and "imported 1 of 3 files" in err
+    assert main(["log", "import", "--db", db, a, b, "--kind", "decay", "--lc", "LC0", "--skip-duplicates"]) == 0
+    out, _ = capsys.readouterr()
+    assert f"run 2\t{b}" in out and f"skipped\t{a}\t(already run 1)" in out

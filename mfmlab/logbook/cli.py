@@ -154,6 +154,7 @@ def _import(args: argparse.Namespace) -> int:
                 wave_period=args.period, return_period=args.return_period, repeat=args.repeat, rate=args.rate,
                 draft=args.draft, gm=args.gm, ballast=args.ballast, notes=args.notes)
     done, skipped = [], []
+    error = None
     with _open(args) as lb:
         bar = tqdm(args.files, desc="import", unit="file", disable=args.no_progress or len(args.files) < 2,
                    file=sys.stderr)
@@ -162,20 +163,20 @@ def _import(args: argparse.Namespace) -> int:
                 done.append((f, lb.import_run(f, **meta)))
             except DuplicateRunError as exc:
                 if not args.skip_duplicates:
-                    bar.close()
-                    print(f"mfmlab log: error: {exc}\nimported {len(done)} of {len(args.files)} files before it.",
-                          file=sys.stderr)
-                    return 1
+                    error = str(exc)
+                    break
                 skipped.append((f, exc.run_id))
             except (LogbookError, ValueError, OSError) as exc:
-                bar.close()
-                print(f"mfmlab log: error: {exc}\nimported {len(done)} of {len(args.files)} files before it; "
-                      "fix the file or its metadata and import the rest.", file=sys.stderr)
-                return 1
+                error = f"{exc}\nfix the file or its metadata and import the rest"
+                break
+        bar.close()
     for f, rid in done:
         print(f"run {rid}\t{f}")
     for f, rid in skipped:
         print(f"skipped\t{f}\t(already run {rid})")
+    if error is not None:
+        print(f"mfmlab log: error: {error}\nimported {len(done)} of {len(args.files)} files before it.", file=sys.stderr)
+        return 1
     return 0
 
 
