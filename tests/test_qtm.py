@@ -261,3 +261,18 @@ def test_fill_gaps_cubic_follows_a_crest():
     linear = fill_gaps(holed, max_gap_s=0.2, method="linear").roll.to_numpy()
     assert np.max(np.abs(cubic - df.roll.to_numpy())) < 0.01
     assert np.max(np.abs(linear - df.roll.to_numpy())) > 0.03
+
+
+def test_two_body_file_cut_inside_a_line_and_last_body_lost(tmp_path):
+    """Two bodies: a line cut inside the first body's block raises (never read as lost frames);
+    a frame where only the second body is lost is read as NaN for that body alone."""
+    df = pd.concat({"barge": _record_df(n=50, seed=8), "probe": _record_df(n=50, seed=9)}, axis=1)
+    df.loc[df.index[10], "probe"] = np.nan
+    p = write_qtm(tmp_path / "two.tsv", df)
+    rec = read_qtm(p)
+    assert rec.missing_frames == {"barge": 0, "probe": 1}
+    lines = p.read_text().split("\n")
+    lines[11 + 20] = "\t".join(lines[11 + 20].split("\t")[:6])
+    p.write_text("\n".join(lines))
+    with pytest.raises(QTMFormatError, match=r"line 32: 6 fields, expected 34"):
+        read_qtm(p)

@@ -13,7 +13,12 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
-__all__ = ["lowpass", "despike", "sampling_frequency", "dominant_frequency", "default_max_gap"]
+__all__ = ["lowpass", "despike", "fill_gaps", "QTMGapError", "sampling_frequency", "dominant_frequency",
+           "default_max_gap"]
+
+
+class QTMGapError(ValueError):
+    """A gap in the data longer than :func:`fill_gaps` was allowed to bridge."""
 
 
 def sampling_frequency(x: pd.Series | pd.DataFrame) -> float:
@@ -120,3 +125,80 @@ def despike(x: pd.Series, *, threshold: float = 8.0) -> tuple[pd.Series, pd.Inde
     out = x.copy()
     out[spike] = np.nan
     return out, x.index[spike]
+
+
+def fill_gaps(df: pd.DataFrame, *, max_gap_s: float, method: str = "cubic") -> pd.DataFrame:
+    """Interpolate gaps (NaN runs) of at most ``max_gap_s``; raise on a longer one.
+
+    The explicit repair step after :func:`mfmlab.io.qtm.read_qtm` (which never fills anything), column by
+    column. ``method="cubic"`` (default) fills each gap with the cubic through the two good samples
+    on either side (it follows the curvature of an oscillation, where a straight line cuts the
+    crest); ``"linear"`` joins the two neighbours with a straight line.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Indexed by time ``t`` in s (a ``QTMRecord.body()`` frame or ``QTMRecord.data``).
+    max_gap_s : float, s
+        Longest gap to bridge, measured as (number of missing frames) × (median time step).
+    method : {"cubic", "linear"}
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with the gaps filled.
+
+    Raises
+    ------
+    QTMGapError
+        For a gap longer than ``max_gap_s``, or a gap at the start or end of the record (nothing to
+        interpolate from); the message names the time where the gap starts and its length.
+    """
+    if max_gap_s < 0:
+        raise ValueError(f"fill_gaps: max_gap_s must be >= 0 s, got {max_gap_s}")
+    if method not in ("cubic", "linear"):
+        raise ValueError(f"fill_gaps: method must be 'cubic' or 'linear', got {method!r}")
+    t = np.asarray(df.index, dtype=float)
+    if len(t) < 2:
+        return df.copy()
+    dt = float(np.median(np.diff(t)))
+    out = df.copy()
+    for col in df.columns:
+        y = df[col].to_numpy(dtype=float)
+        bad = np.isnan(y)
+        if not bad.any():
+            continue
+        edges = np.diff(np.concatenate(([0], bad.view(np.int8), [0])))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        for a, b in zip(starts, stops):
+            length = (b - a) * dt
+            if a == 0 or b == len(y):
+                raise QTMGapError(f"fill_gaps: column {col}: gap of {b - a} frames ({length:.3f} s) at "
+                                  f"t = {t[a]:.3f} s touches the {'start' if a == 0 else 'end'} of the record; "
+                                  "trim the record (df.loc[t0:t1]) before filling")
+            if length > max_gap_s + 1e-9:
+                raise QTMGapError(f"fill_gaps: column {col}: gap of {b - a} frames ({length:.3f} s) at "
+                                  f"t = {t[a]:.3f} s is longer than max_gap_s = {max_gap_s} s")
+        good = ~bad
+        filled = np.where(bad, np.interp(t, t[good], y[good]), y)
+        if method == "cubic":
+            for a, b in zip(starts, stops):
+                idx = [a - 2, a - 1, b, b + 1]
+                if idx[0] < 0 or idx[-1] >= len(y) or bad[idx].any():
+                    continue  # too close to another gap or an end: keep the straight line
+                tt, yy = t[idx], y[idx]
+                filled[a:b] = _lagrange(tt, yy, t[a:b])
+        out[col] = filled
+    return out
+
+
+def _lagrange(tk: np.ndarray, yk: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The polynomial through the points (tk, yk), evaluated at t (Lagrange form, 4 points: a cubic)."""
+    out = np.zeros_like(t)
+    for j in range(len(tk)):
+        lj = np.ones_like(t)
+        for m in range(len(tk)):
+            if m != j:
+                lj *= (t - tk[m]) / (tk[j] - tk[m])
+        out += yk[j] * lj
+    return out

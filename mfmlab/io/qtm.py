@@ -21,8 +21,8 @@ is a project setting; the synthetic files of :mod:`mfmlab.synthetic` use the ZYX
 A frame where a body was not tracked is written by QTM in one of several ways, depending on the
 version and export settings: empty fields, ``NaN`` (or ``-nan(ind)``), or zeros for every field
 with a residual of 0 or -1. All of these become NaN in every field of that body for that frame and
-are counted in :attr:`QTMRecord.missing_frames`; nothing is dropped. :func:`fill_gaps` is the
-explicit, separate step that interpolates short gaps.
+are counted in :attr:`QTMRecord.missing_frames`; nothing is dropped. :func:`fill_gaps` (defined in :mod:`mfmlab.hydro.filters`, re-exported
+here) is the explicit, separate step that interpolates short gaps.
 
 Bad input raises :class:`QTMFormatError` (a ``ValueError``) naming the file and line: a malformed
 header, a row with the wrong number of fields or a non-numeric value, a truncated file, a header
@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mfmlab.hydro.filters import QTMGapError, fill_gaps  # the explicit gap-filling step, re-exported here
+
 __all__ = [
     "QTMRecord", "QTMFormatError", "QTMGapError", "QTMCorrectionWarning",
     "read_qtm", "write_qtm", "fill_gaps", "FIELDS", "rotation_zyx",
@@ -60,10 +62,6 @@ _COMMA_NUM = re.compile(rb"(?:^|\t)-?\d+,\d+(?:\t|$)")
 
 class QTMFormatError(ValueError):
     """A QTM TSV file that cannot be read as it is; the message names the file, line and field."""
-
-
-class QTMGapError(ValueError):
-    """A gap in 6DOF data longer than :func:`fill_gaps` was allowed to bridge."""
 
 
 class QTMCorrectionWarning(UserWarning):
@@ -235,13 +233,11 @@ def read_qtm(path: str | Path, *, body: str | None = None, strict: bool = True) 
     if _fields(last) < n_cols:
         raise QTMFormatError(f"{src}: line {first.line + len(arr)} (the last line) has {_fields(last)} of "
                              f"{n_cols} fields: the file is truncated; re-export it from QTM or cut the partial line")
-    # A short line inside the file reads as NaN-padded; rows with some but not all fields of a body
-    # NaN are checked line by line (rare: only then is the whole file scanned).
-    for k in range(len(bodies)):
-        blk = columns[2 + _PER_BODY * k: 2 + _PER_BODY * (k + 1)]
-        if np.isnan(blk[-1]).any() and (np.isnan(blk[-1]) & ~np.isnan(blk[0])).any():
-            _check_field_counts(path.read_bytes()[first.offset:], n_cols, src, first.line)
-            break
+    # A short line reads as NaN-padded: rows whose last field is NaN while the first body's X is
+    # not are checked line by line (rare: a multi-body file with the last body lost, or an error).
+    suspicious = np.flatnonzero(np.isnan(columns[n_cols - 1]) & ~np.isnan(columns[2]))
+    if len(suspicious):
+        _check_rows(path.read_bytes()[first.offset:], suspicious, n_cols, src, first.line)
 
     frames, t = columns[0], columns[1]
     _check_time(frames, t, freq, src, first.line)
@@ -350,40 +346,14 @@ def _check_column_header(cols: list[str], bodies: list[str], src: str, first: _S
                                      "from BODY_NAMES)")
 
 
-def _check_field_counts(body: bytes, n_cols: int, src: str, header_line: int) -> int:
-    """Every data line must hold exactly n_cols fields (one trailing tab allowed); vectorised."""
-    buf = np.frombuffer(body, dtype=np.uint8)
-    nl = np.flatnonzero(buf == 10)
-    ends = nl if (len(buf) == 0 or buf[-1] == 10) else np.append(nl, len(buf))
-    if len(ends) == 0:
-        return 0
-    starts = np.concatenate(([0], ends[:-1] + 1))
-    tabs = np.flatnonzero(buf == 9)
-    counts = np.bincount(np.searchsorted(ends, tabs), minlength=len(ends))[: len(ends)]
-    last = np.clip(ends - 1, 0, None)
-    cr = (buf[last] == 13) & (ends > starts)
-    last = np.where(cr, last - 1, last)
-    trailing = (buf[np.clip(last, 0, None)] == 9) & (last >= starts)
-    fields = counts + 1 - trailing.astype(np.int64)
-    empty = (ends - starts - cr) == 0
-    # blank lines are allowed only at the end of the file
-    if empty.any():
-        k = int(np.flatnonzero(empty)[0])
-        if not empty[k:].all():
-            raise QTMFormatError(f"{src}: line {header_line + 1 + k}: blank line inside the data")
-        fields, n_data = fields[:k], k
-    else:
-        n_data = len(ends)
-    bad = np.flatnonzero(fields != n_cols)
-    if len(bad):
-        k = int(bad[0])
-        where = f"line {header_line + 1 + k}"
-        if k == n_data - 1 and fields[k] < n_cols:
-            raise QTMFormatError(f"{src}: {where} (the last line) has {fields[k]} of {n_cols} fields: "
-                                 "the file is truncated; re-export it from QTM or cut the partial line")
-        raise QTMFormatError(f"{src}: {where}: {fields[k]} fields, expected {n_cols} "
-                             "(Frame, Time and 16 per body)")
-    return n_data
+def _check_rows(body: bytes, rows: np.ndarray, n_cols: int, src: str, header_line: int) -> None:
+    """Exact field count of the given data rows (0-based; only suspicious rows are checked)."""
+    lines = body.split(b"\n")
+    for k in rows[:1000]:
+        n = _fields(lines[int(k)]) if k < len(lines) else 0
+        if n != n_cols:
+            raise QTMFormatError(f"{src}: line {header_line + 1 + int(k)}: {n} fields, expected {n_cols} "
+                                 "(Frame, Time and 16 per body)")
 
 
 def _locate_bad_value(body: bytes, n_cols: int, src: str, header_line: int, decimal: str, exc: Exception) -> None:
@@ -561,81 +531,3 @@ def write_qtm(path: str | Path, record_or_df: QTMRecord | pd.DataFrame, *, frequ
     buf.write(text)
     path.write_text(buf.getvalue(), encoding="utf-8", newline="")
     return path
-
-
-# ------------------------------------------------------------------------------------------- gaps
-def fill_gaps(df: pd.DataFrame, *, max_gap_s: float, method: str = "cubic") -> pd.DataFrame:
-    """Interpolate gaps (NaN runs) of at most ``max_gap_s``; raise on a longer one.
-
-    The explicit repair step after :func:`read_qtm` (which never fills anything), column by
-    column. ``method="cubic"`` (default) fills each gap with the cubic through the two good samples
-    on either side (it follows the curvature of an oscillation, where a straight line cuts the
-    crest); ``"linear"`` joins the two neighbours with a straight line.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        Indexed by time ``t`` in s (a :meth:`QTMRecord.body` frame or :attr:`QTMRecord.data`).
-    max_gap_s : float, s
-        Longest gap to bridge, measured as (number of missing frames) × (median time step).
-    method : {"cubic", "linear"}
-
-    Returns
-    -------
-    pandas.DataFrame
-        A copy with the gaps filled.
-
-    Raises
-    ------
-    QTMGapError
-        For a gap longer than ``max_gap_s``, or a gap at the start or end of the record (nothing to
-        interpolate from); the message names the time where the gap starts and its length.
-    """
-    if max_gap_s < 0:
-        raise ValueError(f"fill_gaps: max_gap_s must be >= 0 s, got {max_gap_s}")
-    if method not in ("cubic", "linear"):
-        raise ValueError(f"fill_gaps: method must be 'cubic' or 'linear', got {method!r}")
-    t = np.asarray(df.index, dtype=float)
-    if len(t) < 2:
-        return df.copy()
-    dt = float(np.median(np.diff(t)))
-    out = df.copy()
-    for col in df.columns:
-        y = df[col].to_numpy(dtype=float)
-        bad = np.isnan(y)
-        if not bad.any():
-            continue
-        edges = np.diff(np.concatenate(([0], bad.view(np.int8), [0])))
-        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        for a, b in zip(starts, stops):
-            length = (b - a) * dt
-            if a == 0 or b == len(y):
-                raise QTMGapError(f"fill_gaps: column {col}: gap of {b - a} frames ({length:.3f} s) at "
-                                  f"t = {t[a]:.3f} s touches the {'start' if a == 0 else 'end'} of the record; "
-                                  "trim the record (df.loc[t0:t1]) before filling")
-            if length > max_gap_s + 1e-9:
-                raise QTMGapError(f"fill_gaps: column {col}: gap of {b - a} frames ({length:.3f} s) at "
-                                  f"t = {t[a]:.3f} s is longer than max_gap_s = {max_gap_s} s")
-        good = ~bad
-        filled = np.where(bad, np.interp(t, t[good], y[good]), y)
-        if method == "cubic":
-            for a, b in zip(starts, stops):
-                idx = [a - 2, a - 1, b, b + 1]
-                if idx[0] < 0 or idx[-1] >= len(y) or bad[idx].any():
-                    continue  # too close to another gap or an end: keep the straight line
-                tt, yy = t[idx], y[idx]
-                filled[a:b] = _lagrange(tt, yy, t[a:b])
-        out[col] = filled
-    return out
-
-
-def _lagrange(tk: np.ndarray, yk: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The polynomial through the points (tk, yk), evaluated at t (Lagrange form, 4 points: a cubic)."""
-    out = np.zeros_like(t)
-    for j in range(len(tk)):
-        lj = np.ones_like(t)
-        for m in range(len(tk)):
-            if m != j:
-                lj *= (t - tk[m]) / (tk[j] - tk[m])
-        out += yk[j] * lj
-    return out
