@@ -234,8 +234,9 @@ def write_campaign(out_dir: str | Path, *, seed: int = DEFAULT_SEED, scale: str 
     Returns
     -------
     pandas.DataFrame
-        One row per run: file, wave_file, sidecar, kind, heading_deg, lc, wave parameters and the
-        main true values (natural_period_s, damping_ratio, roll_rao_deg_per_m, hs_m, tp_s, roll_sig_deg).
+        One row per run: file, wave_file, sidecar, kind, heading_deg, direction, lc, seed, the wave
+        parameters (period_s, wave_height_m; hs_m, tp_s, return_period_yr) and the main true values
+        (natural_period_s, damping_ratio, roll_rao_deg_per_m, roll_sig_deg), n_removed_frames.
     """
     if scale not in ("model", "full"):
         raise ValueError(f"write_campaign: scale must be 'model' or 'full', got {scale!r}")
@@ -285,7 +286,7 @@ def write_campaign(out_dir: str | Path, *, seed: int = DEFAULT_SEED, scale: str 
         rows.append({"file": path.name, "wave_file": side["wave_file"], "sidecar": f"{name}.json", "kind": kind,
                      "heading_deg": 90, "direction": "DIR1", "lc": "LC0", "seed": s,
                      "period_s": w.get("period_s"), "wave_height_m": w.get("wave_height_m"),
-                     "hs_m": w.get("hs_m"), "tp_s": w.get("tp_s"),
+                     "hs_m": w.get("hs_m"), "tp_s": w.get("tp_s"), "return_period_yr": w.get("return_period_yr"),
                      "natural_period_s": tr.get("natural_period_s"), "damping_ratio": tr.get("damping_ratio"),
                      "roll_rao_deg_per_m": tr.get("roll_rao_deg_per_m"), "roll_sig_deg": tr.get("roll_sig_deg"),
                      "n_removed_frames": len(side["removed_frames"])})
