@@ -61,16 +61,39 @@ def run_gyro(values: Mapping | None = None) -> Run:
     return barge.simulate(t_end=t_end, dt=0.01 / every, out_dt=0.01)
 
 
-def update(values: Mapping | None = None) -> Figure:
-    """One Figure (roll rate and roll) for the slider values; what the notebook-04 widget shows."""
+def _refresh(ax, lines, x, ys) -> None:
+    for ln, y in zip(lines, ys):
+        ln.set_data(x, y)
+    ax.relim()
+    ax.autoscale_view()
+
+
+def update(values: Mapping | None = None, *, fig: Figure | None = None) -> Figure:
+    """One Figure (roll rate and roll) for the slider values; what the notebook-04 widget shows.
+
+    With ``fig`` (a Figure this function made before) the lines are updated in place, which is what
+    the widget does on every slider change (no new artists: about 5× faster than a new figure).
+    """
     v = _values(values, DEFAULTS)
     run = run_gyro(v)
-    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    title1 = (f"ψ̇ = {v['rotor_speed']:.0f} rad/s, A_g = {v['amplitude']:.2f} rad, "
+              f"T_g = {v['period']:.2f} s: peak |ω1| = {run.peak_roll_rate():.4f} rad/s")
+    title2 = f"roll range {np.ptp(np.degrees(run.df['roll'])):.3f}°"
+    df = run.df
+    if fig is not None and hasattr(fig, "_mfmlab_gyro"):
+        ax1, ax2 = fig._mfmlab_gyro
+        _refresh(ax1, ax1.lines, df.index, [df[c] for c in ("omega1", "omega2", "omega3")])
+        _refresh(ax2, ax2.lines, df.index, [np.degrees(df[c]) for c in ("roll", "pitch", "yaw")])
+        ax1.set_title(title1)
+        ax2.set_title(title2)
+        return fig
+    fig = Figure(figsize=(7.5, 4.2))  # fixed margins: constrained layout triples the redraw time
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.93, bottom=0.11, hspace=0.38)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    run.plot_rates(ax=ax1, title=(f"ψ̇ = {v['rotor_speed']:.0f} rad/s, A_g = {v['amplitude']:.2f} rad, "
-                                  f"T_g = {v['period']:.2f} s: peak |ω1| = {run.peak_roll_rate():.4f} rad/s"))
-    run.plot_angles(ax=ax2, title=f"roll range {np.ptp(np.degrees(run.df['roll'])):.3f}°")
+    run.plot_rates(ax=ax1, title=title1)
+    run.plot_angles(ax=ax2, title=title2)
     ax1.set_xlabel("")
+    fig._mfmlab_gyro = (ax1, ax2)
     return fig
 
 
@@ -94,21 +117,31 @@ def run_stabiliser(values: Mapping | None = None) -> dict[str, Run]:
     return runs
 
 
-def update_stabiliser(values: Mapping | None = None) -> Figure:
-    """One Figure: roll of the three cases for the slider values (notebook-05 widget)."""
+def update_stabiliser(values: Mapping | None = None, *, fig: Figure | None = None) -> Figure:
+    """One Figure: roll of the three cases for the slider values (notebook-05 widget); ``fig`` as in ``update``."""
     from mfmlab.plotting.gyrobarge import plot_roll_comparison
 
     runs = run_stabiliser(values)
-    fig = Figure(figsize=(7.5, 3.6), layout="constrained")
     amp = {k: 0.5 * np.ptp(np.degrees(r.df["roll"].iloc[len(r.df) // 2:])) for k, r in runs.items()}
-    title = ", ".join(f"{k}: {a:.2f}°" for k, a in amp.items())
-    plot_roll_comparison({k: r.df for k, r in runs.items()}, ax=fig.add_subplot(),
-                         title=f"steady roll amplitude — {title}")
+    title = "steady roll amplitude — " + ", ".join(f"{k}: {a:.2f}°" for k, a in amp.items())
+    if fig is not None and hasattr(fig, "_mfmlab_stab"):
+        ax = fig._mfmlab_stab
+        dfs = list(runs.values())
+        _refresh(ax, ax.lines, dfs[0].df.index, [np.degrees(r.df["roll"]) for r in dfs])
+        for txt, name in zip(ax.get_legend().get_texts(), runs):
+            txt.set_text(name)
+        ax.set_title(title)
+        return fig
+    fig = Figure(figsize=(7.5, 3.6))
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.14)
+    ax = fig.add_subplot()
+    plot_roll_comparison({k: r.df for k, r in runs.items()}, ax=ax, title=title)
+    fig._mfmlab_stab = ax
     return fig
 
 
 # --- widgets --------------------------------------------------------------------------------
-def figure_png(fig: Figure, *, dpi: int = 80) -> bytes:
+def figure_png(fig: Figure, *, dpi: int = 72) -> bytes:
     """Render a Figure with the Agg backend to PNG bytes (dpi: dots per inch)."""
     from mfmlab.plotting import figure_to_png
 
@@ -124,13 +157,15 @@ def _explorer(keys, defaults, draw):
         sliders[k] = w.FloatSlider(value=defaults[k], min=lo, max=hi, step=step, description=DESCRIPTIONS[k],
                                    continuous_update=False, style={"description_width": "initial"},
                                    layout=w.Layout(width="480px"))
-    image = w.Image(format="png", value=figure_png(draw({k: s.value for k, s in sliders.items()})))
+    state = {"fig": draw({k: s.value for k, s in sliders.items()}, None)}
+    image = w.Image(format="png", value=figure_png(state["fig"]))
     image.add_class("mfmlab-figure")
     status = w.HTML("")
 
     def redraw(_change=None):
         try:
-            image.value = figure_png(draw({k: s.value for k, s in sliders.items()}))
+            state["fig"] = draw({k: s.value for k, s in sliders.items()}, state["fig"])
+            image.value = figure_png(state["fig"])
             status.value = ""
         except ValueError as exc:  # e.g. a period the integrator refuses: say so, keep the last figure
             status.value = f"<b>cannot simulate:</b> {exc}"
@@ -148,11 +183,11 @@ def gyro_explorer(*, t_end: float = 10.0):  # s
     """Sliders for rotor speed, precession amplitude and period; the thesis barge re-simulated on change."""
     defaults = {**DEFAULTS, "t_end": float(t_end)}
     return _explorer(("rotor_speed", "amplitude", "period"), defaults,
-                     lambda v: update({**v, "t_end": defaults["t_end"]}))
+                     lambda v, fig: update({**v, "t_end": defaults["t_end"]}, fig=fig))
 
 
 def stabiliser_explorer(*, t_end: float = 20.0):  # s
     """Sliders for rotor speed, open-loop amplitude and period, and gain K; the floating barge in beam seas."""
     defaults = {**STABILISER_DEFAULTS, "t_end": float(t_end)}
     return _explorer(("rotor_speed", "amplitude", "period", "gain"), defaults,
-                     lambda v: update_stabiliser({**v, "t_end": defaults["t_end"]}))
+                     lambda v, fig: update_stabiliser({**v, "t_end": defaults["t_end"]}, fig=fig))

@@ -281,3 +281,18 @@ def test_diverging_simulation_stops_with_time_and_state(method):
     barge = barge.replace(seakeeping=dataclasses.replace(barge.seakeeping, quadratic_damping=-50.0))
     with pytest.raises(SimulationDiverged, match=r"t = .* s: \|omega1\|"):
         barge.simulate(t_end=1.0, dt=1e-3, omega0=(1.0, 0.0, 0.0), max_rate=50.0, method=method)
+
+
+def test_fused_rotation_update_equals_frames_exp_so3():
+    """The in-place R·exp(θ̂) of the integrator equals R @ frames.exp_so3_jit(θ) (eq 104–105) to 1e-15,
+    for small (series branch) and large rotation vectors."""
+    from mfmlab.frames import exp_so3_jit
+
+    rng = np.random.default_rng(11)
+    for scale in (1e-5, 1e-3, 0.3, 2.5):
+        R = exp_so3(rng.normal(size=3))
+        th = rng.normal(scale=scale, size=3)
+        want = R @ exp_so3_jit(th)
+        got = np.ascontiguousarray(R.copy())
+        dyn._right_multiply_exp(got, th[0], th[1], th[2])
+        np.testing.assert_allclose(got, want, atol=1e-15)

@@ -58,3 +58,15 @@ def test_stabiliser_explorer_has_gain_slider():
     before = box.image.value
     box.sliders["gain"].value = 8.0
     assert box.image.value != before
+
+
+def test_update_in_place_matches_a_fresh_figure():
+    """update(values, fig=previous) redraws the same Figure in place with the same data a fresh call draws."""
+    fig = widgets.update({"t_end": 2.0})
+    again = widgets.update({"rotor_speed": 3000.0, "t_end": 2.0}, fig=fig)
+    fresh = widgets.update({"rotor_speed": 3000.0, "t_end": 2.0})
+    assert again is fig
+    for a, b in zip(again.axes, fresh.axes):
+        for la, lb in zip(a.lines, b.lines):
+            np.testing.assert_array_equal(la.get_ydata(), lb.get_ydata())
+        assert a.get_title() == b.get_title()

@@ -70,10 +70,8 @@ def _cross(a, b):
 
 
 @numba.njit(cache=True)
-def _gyro_terms(w0, w2, d1, d2, d3, c, ph, dph, ddph, dps, ddps):
-    """One gyro's I_β entries (xx, xz, zz), momentum h (x, y, z) and J̇_β ω + ḣ_β (x, y, z)."""
-    s = math.sin(ph)
-    co = math.cos(ph)
+def _gyro_terms(w0, w2, d1, d2, d3, c, s, co, dph, ddph, dps, ddps):
+    """One gyro's I_β entries (xx, xz, zz), momentum h (x, y, z) and J̇_β ω + ḣ_β (x, y, z); s, co = sin, cos φ_β."""
     ixx = co * co * d1 + s * s * d3  # I_β = R_y diag(d1, d2, d3) R_yᵀ
     ixz = co * s * (d3 - d1)
     izz = s * s * d1 + co * co * d3
@@ -90,8 +88,9 @@ def _gyro_terms(w0, w2, d1, d2, d3, c, ph, dph, ddph, dps, ddps):
 
 
 @numba.njit(cache=True)
-def _wdot(w0, w1, w2, J0, g0, g1, g2, a, c, ph, dph, ddph, dps, ddps, M0, M1, M2):
-    """Scalar kernel of :func:`omega_dot_general` (no allocation); ph..ddps are length-2 tuples.
+def _wdot(w0, w1, w2, J0, g0, g1, g2, a, c, sn, cs, dph, ddph, dps, ddps, M0, M1, M2):
+    """Scalar kernel of :func:`omega_dot_general` (no allocation); sn, cs = sin, cos of the two gimbal
+    angles, dph..ddps their rates/accelerations and the rotors' (length-2 tuples).
 
     The two gyros' contributions are formed separately and then added, so that the mirrored
     pair's cancelling terms cancel exactly (ω2 = ω3 = 0 stays exactly 0 from rest).
@@ -99,8 +98,8 @@ def _wdot(w0, w1, w2, J0, g0, g1, g2, a, c, ph, dph, ddph, dps, ddps, M0, M1, M2
     d1 = g0 + a
     d2 = g1 + a
     d3 = g2 + c
-    A = _gyro_terms(w0, w2, d1, d2, d3, c, ph[0], dph[0], ddph[0], dps[0], ddps[0])
-    B = _gyro_terms(w0, w2, d1, d2, d3, c, ph[1], dph[1], ddph[1], dps[1], ddps[1])
+    A = _gyro_terms(w0, w2, d1, d2, d3, c, sn[0], cs[0], dph[0], ddph[0], dps[0], ddps[0])
+    B = _gyro_terms(w0, w2, d1, d2, d3, c, sn[1], cs[1], dph[1], ddph[1], dps[1], ddps[1])
     # J_t = J0 + Σ I_β; h = Σ [(g2 + a) φ̇ e2 + c ψ̇ n]; r = M − Σ (J̇_β ω + ḣ_β)
     jxx = J0[0, 0] + (A[0] + B[0])
     jxy = J0[0, 1]
@@ -150,7 +149,8 @@ def omega_dot_general(w, phis, dphis, ddphis, dpsis, ddpsis, J0, g, a, c, M):
     M : ndarray (3,), N·m — external moment about G in barge axes.
     """
     x, y, z = _wdot(w[0], w[1], w[2], J0, g[0], g[1], g[2], a, c,
-                    (phis[0], phis[1]), (dphis[0], dphis[1]), (ddphis[0], ddphis[1]),
+                    (math.sin(phis[0]), math.sin(phis[1])), (math.cos(phis[0]), math.cos(phis[1])),
+                    (dphis[0], dphis[1]), (ddphis[0], ddphis[1]),
                     (dpsis[0], dpsis[1]), (ddpsis[0], ddpsis[1]), M[0], M[1], M[2])
     out = np.empty(3)
     out[0] = x
@@ -228,8 +228,10 @@ def _rhs(t, w0, w1, w2, r20, r21, phi_s, dphi_s, kind, lp, J0, gp, hp, waves):
     phi, dphi, ddphi = gimbal_law(kind, lp, t, phi_s, dphi_s, w0)
     sg = gp[6]  # −1: φ4 = −φ2 and ψ̇5 = −ψ̇3 (mirrored pair)
     m0, m1, m2 = _moment(t, w0, w1, w2, r20, r21, hp, waves)
+    s = math.sin(phi)
+    co = math.cos(phi)  # sin(sg φ) = sg sin φ, cos(sg φ) = cos φ for sg = ±1
     a0, a1, a2 = _wdot(w0, w1, w2, J0, gp[0], gp[1], gp[2], gp[3], gp[4],
-                       (phi, sg * phi), (dphi, sg * dphi), (ddphi, sg * ddphi),
+                       (s, sg * s), (co, co), (dphi, sg * dphi), (ddphi, sg * ddphi),
                        (gp[5], sg * gp[5]), (gp[7], sg * gp[7]), m0, m1, m2)
     return a0, a1, a2, dphi, ddphi
 
@@ -259,6 +261,37 @@ def _row_times_exp(r0, r1, r2, t0, t1, t2):
     d0 = t1 * c2 - t2 * c1
     d1 = t2 * c0 - t0 * c2
     return r0 - a * c0 + b * d0, r1 - a * c1 + b * d1
+
+
+@numba.njit(cache=True)
+def _right_multiply_exp(R, t0, t1, t2):
+    """R ← R·exp(θ̂) in place, with the same Rodrigues coefficients as ``frames.exp_so3_jit`` (eq 105
+    corrected); fused so the hot loop allocates nothing (tests check it equals R @ exp_so3_jit(θ))."""
+    th2 = t0 * t0 + t1 * t1 + t2 * t2
+    if th2 < 1e-6:  # θ < 1e-3 rad: Taylor series, as frames.exp_so3
+        a = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
+        b = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
+    else:
+        th = math.sqrt(th2)
+        a = math.sin(th) / th
+        b = (1.0 - math.cos(th)) / th2
+    # E = I + a Θ + b Θ², Θ = hat(θ); Θ² = θθᵀ − |θ|² I
+    e00 = 1.0 + b * (t0 * t0 - th2)
+    e11 = 1.0 + b * (t1 * t1 - th2)
+    e22 = 1.0 + b * (t2 * t2 - th2)
+    e01 = -a * t2 + b * t0 * t1
+    e10 = a * t2 + b * t0 * t1
+    e02 = a * t1 + b * t0 * t2
+    e20 = -a * t1 + b * t0 * t2
+    e12 = -a * t0 + b * t1 * t2
+    e21 = a * t0 + b * t1 * t2
+    for i in range(3):
+        r0 = R[i, 0]
+        r1 = R[i, 1]
+        r2 = R[i, 2]
+        R[i, 0] = r0 * e00 + r1 * e10 + r2 * e20
+        R[i, 1] = r0 * e01 + r1 * e11 + r2 * e21
+        R[i, 2] = r0 * e02 + r1 * e12 + r2 * e22
 
 
 @numba.njit(cache=True)
@@ -366,11 +399,11 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
             th[0] = dt * 0.5 * (x0 + n0)  # eq 104 as printed: Δt ω(t + Δt/2)
             th[1] = dt * 0.5 * (x1 + n1)
             th[2] = dt * 0.5 * (x2 + n2)
+            R = R @ exp_so3_jit(th)  # R(t+Δt) = R(t) exp(Δt ω̂(t+Δt/2)) (eq 104)
         else:
-            th[0] = f * (q1a + 2.0 * q2a + 2.0 * q3a + q4a)  # θ = ∫ω dt, RKMK4
-            th[1] = f * (q1b + 2.0 * q2b + 2.0 * q3b + q4b)
-            th[2] = f * (q1c + 2.0 * q2c + 2.0 * q3c + q4c)
-        R = R @ exp_so3_jit(th)  # R(t+Δt) = R(t) exp(θ̂) (eq 104)
+            # θ = ∫ω dt (RKMK4); R(t+Δt) = R(t) exp(θ̂) (eq 104 generalised), in place
+            _right_multiply_exp(R, f * (q1a + 2.0 * q2a + 2.0 * q3a + q4a), f * (q1b + 2.0 * q2b + 2.0 * q3b + q4b),
+                                f * (q1c + 2.0 * q2c + 2.0 * q3c + q4c))
         x0, x1, x2 = n0, n1, n2
         if feedback:
             ps += f * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)

@@ -1,0 +1,198 @@
+"""Speed of the gyro-barge simulator, printed as ratios against baselines measured in the same run.
+
+    .venv/bin/python benchmarks/bench_simulate.py
+
+1. 60 s simulated of the full floating model (LC0 model scale, regular beam waves, roll-rate feedback,
+   ψ̇ = 22000 rad/s) with mfmlab's numba RK4 + exp map (dt = 1 ms), against real time (target ≥ 1000×).
+2. The same model derived independently with Kane's method (sympy.physics.mechanics: ZYX angles,
+   prescribed gimbal angle and rotor spin), (a) through ``sympy.lambdify`` + ``scipy.integrate.solve_ivp``
+   and (b) through pydy's generated code (``pydy.codegen.ode_function_generators``, Cython backend, the
+   lambdify backend if Cython cannot compile) + ``solve_ivp``; target ≥ 5× faster than both.
+   The baselines use an open-loop gimbal (the sinusoid of eq 108) because a feedback servo state has no
+   place in the prescribed-motion Kane model; mfmlab is timed on that case too.
+3. A slider update (simulate 10 s + redraw to PNG, ``mfmlab.widgets.update``): median of 7 (target < 100 ms).
+
+No asserts: the numbers are printed. Agreement of the three integrations is printed too (max |Δroll|).
+"""
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from mfmlab import control, widgets
+from mfmlab.gyrobarge import GyroBarge
+from mfmlab.seakeeping import RegularWaves
+
+T_SIM = 60.0  # s simulated
+DT = 1e-3  # s, mfmlab RK4 step
+RTOL, ATOL = 1e-9, 1e-12  # solve_ivp tolerances of the baselines
+
+
+def _barge(law) -> GyroBarge:
+    return GyroBarge.floating("LC0", "model", waves=RegularWaves(amplitude=0.002, period=0.86),
+                              rotor_speed=22000.0, law=law)
+
+
+def _time(fn, repeat: int = 3) -> tuple[float, object]:
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def kane_system(barge: GyroBarge, law: control.Sinusoid):
+    """The floating gyro barge by Kane's method; returns what both baselines need."""
+    import sympy as sp
+    import sympy.physics.mechanics as me
+
+    P = barge.pack("full")
+    J0, gp, hp, W = P["J0"], P["gp"], P["hp"], P["waves"]
+    t = me.dynamicsymbols._t
+    roll, pitch, yaw = q = me.dynamicsymbols("roll pitch yaw")
+    u = me.dynamicsymbols("w1 w2 w3")
+    phi, psi = me.dynamicsymbols("phi psi")
+    ph, phd, phdd = me.dynamicsymbols("ph phd phdd")  # specified gimbal angle, rate, acceleration
+    mw1, mw2 = me.dynamicsymbols("mw1 mw2")  # specified wave moments (pydy takes no explicit t)
+    N = me.ReferenceFrame("N")
+    B = N.orientnew("B", "Body", [yaw, pitch, roll], "ZYX")  # R = Rz(yaw) Ry(pitch) Rx(roll)
+    w_q = B.ang_vel_in(N)
+    kd = [u[i] - w_q.dot(e) for i, e in enumerate((B.x, B.y, B.z))]
+    B.set_ang_vel(N, u[0] * B.x + u[1] * B.y + u[2] * B.z)
+    G1 = B.orientnew("G1", "Axis", [phi, B.y])  # R^(2/1) = R_y(φ2) (eq 21)
+    G2 = B.orientnew("G2", "Axis", [-phi, B.y])  # mirrored: φ4 = −φ2
+    R1 = G1.orientnew("R1", "Axis", [psi, G1.z])  # rotor about the gimbal e3 (eq 36)
+    R2 = G2.orientnew("R2", "Axis", [-psi, G2.z])  # ψ̇5 = −ψ̇3
+    O = me.Point("O")
+    O.set_vel(N, 0)
+    g, a, c = gp[0], gp[3], gp[4]
+    bodies = [me.RigidBody("barge", O, B, 1.0, (me.inertia(B, J0[0, 0], J0[1, 1], J0[2, 2], J0[0, 1], J0[1, 2], J0[0, 2]), O)),
+              me.RigidBody("gimbal2", O, G1, 1.0, (me.inertia(G1, g, g, g), O)),
+              me.RigidBody("gimbal4", O, G2, 1.0, (me.inertia(G2, g, g, g), O)),
+              me.RigidBody("rotor3", O, R1, 1.0, (me.inertia(R1, a, a, c), O)),
+              me.RigidBody("rotor5", O, R2, 1.0, (me.inertia(R2, a, a, c), O))]
+    r32 = sp.cos(pitch) * sp.sin(roll)  # R[2,1]
+    r31 = -sp.sin(pitch)  # R[2,0]
+    kT = sp.Symbol("kT")  # Δ g GM_T as a constant (pydy needs at least one)
+    M1 = -kT * r32 - hp[2] * u[0] - hp[3] * u[0] * sp.Abs(u[0])
+    M2 = hp[1] * r31 - hp[4] * u[1]
+    M3 = -hp[5] * u[2]
+    M1 += mw1
+    M2 += mw2
+    km = me.KanesMethod(N, q_ind=list(q), u_ind=list(u), kd_eqs=kd)
+    km.kanes_equations(bodies, [(B, M1 * B.x + M2 * B.y + M3 * B.z)])
+    # the rotor angle ψ drops out (axisymmetric rotors); setting ψ = 0 removes it from sin²ψ + cos²ψ
+    sub = {psi.diff(t, 2): 0, psi.diff(t): gp[5], phi.diff(t, 2): phdd, phi.diff(t): phd, phi: ph, psi: 0}
+    Mf = km.mass_matrix_full.subs(sub)
+    Ff = km.forcing_full.subs(sub)
+    A, om_g, eps_g = law.amplitude, 2 * math.pi / law.period_s, law.phase
+
+    def gimbal(tt):  # eq 108 and its derivatives, and the wave moments Σ A_i cos(ω_i t + ε_i)
+        s, co = math.sin(om_g * tt + eps_g), math.cos(om_g * tt + eps_g)
+        cw = np.cos(W[:, 2] * tt + W[:, 3])
+        return np.array([A * s, A * om_g * co, -A * om_g**2 * s, W[:, 0] @ cw, W[:, 1] @ cw])
+
+    return {"q": q, "u": u, "t": t, "spec": [ph, phd, phdd, mw1, mw2], "M": Mf, "F": Ff, "gimbal": gimbal,
+            "consts": [kT], "values": np.array([hp[0]])}
+
+
+def lambdify_baseline(sysd, y0, t_eval):
+    import sympy as sp
+    from scipy.integrate import solve_ivp
+
+    args = [sysd["t"], *sysd["q"], *sysd["u"], *sysd["spec"], *sysd["consts"]]
+    Mfun = sp.lambdify(args, sysd["M"], "numpy")
+    Ffun = sp.lambdify(args, sysd["F"], "numpy")
+    gimbal = sysd["gimbal"]
+
+    def rhs(tt, y):
+        a = (tt, *y, *gimbal(tt), *sysd["values"])
+        return np.linalg.solve(np.asarray(Mfun(*a), float), np.asarray(Ffun(*a), float).ravel())
+
+    return solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL)
+
+
+def pydy_baseline(sysd, y0, t_eval):
+    from pydy.codegen.ode_function_generators import generate_ode_function
+    from scipy.integrate import solve_ivp
+
+    gimbal = sysd["gimbal"]
+    spec = sysd["spec"]
+    kinds = []
+    for gen in ("cython", "lambdify"):
+        try:
+            t0 = time.perf_counter()
+            f = generate_ode_function(sysd["F"], list(sysd["q"]), list(sysd["u"]), sysd["consts"],
+                                      mass_matrix=sysd["M"], specifieds=spec, generator=gen,
+                                      constants_arg_type="array", specifieds_arg_type="array")
+            kinds.append((gen, time.perf_counter() - t0))
+            break
+        except Exception as exc:  # noqa: BLE001 - report and fall back
+            print(f"  pydy {gen} backend failed ({type(exc).__name__}: {exc}); trying the next one")
+    else:  # pragma: no cover
+        raise RuntimeError("no pydy backend worked")
+
+    def rhs(tt, y):
+        return f(y, tt, gimbal(tt), sysd["values"])
+
+    return solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL), kinds[-1]
+
+
+def main() -> None:
+    print(f"bench_simulate: {T_SIM:g} s simulated, full floating model (LC0 model scale, beam waves)")
+    fb = _barge(control.RollRateFeedback(gain=2.0))
+    fb.simulate(t_end=1.0, dt=DT)  # JIT warm-up
+    t_fb, run_fb = _time(lambda: fb.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
+    print(f"  mfmlab RK4 + exp map, feedback law, dt = {DT:g} s: {t_fb * 1e3:8.1f} ms  -> {T_SIM / t_fb:8.0f}x real time (target >= 1000x)")
+
+    law = control.Sinusoid(amplitude=0.3, period=1.0)
+    ol = _barge(law)
+    t_ol, run_ol = _time(lambda: ol.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
+    print(f"  mfmlab RK4 + exp map, open loop (eq 108):     {t_ol * 1e3:8.1f} ms  -> {T_SIM / t_ol:8.0f}x real time")
+
+    t0 = time.perf_counter()
+    sysd = kane_system(ol, law)
+    print(f"  Kane derivation (sympy.physics.mechanics): {time.perf_counter() - t0:.1f} s (not timed below)")
+    t_eval = run_ol.df.index.to_numpy()
+    y0 = np.zeros(6)
+
+    t0 = time.perf_counter()
+    sol_l = lambdify_baseline(sysd, y0, t_eval)
+    t_lam = time.perf_counter() - t0
+    print(f"  sympy lambdify + solve_ivp DOP853 (rtol {RTOL:g}): {t_lam * 1e3:8.1f} ms  -> mfmlab is {t_lam / t_ol:6.1f}x faster (target >= 5x)")
+
+    t0 = time.perf_counter()
+    sol_p, (gen, t_gen) = pydy_baseline(sysd, y0, t_eval)
+    t_pydy = time.perf_counter() - t0 - t_gen
+    print(f"  pydy {gen} code generation: {t_gen:.1f} s (not counted)")
+    print(f"  pydy {gen} + solve_ivp DOP853 (rtol {RTOL:g}):  {t_pydy * 1e3:8.1f} ms  -> mfmlab is {t_pydy / t_ol:6.1f}x faster (target >= 5x)")
+
+    roll = run_ol.df["roll"].to_numpy()
+    print(f"  agreement: max |roll_mfmlab - roll_lambdify| = {np.abs(roll - sol_l.y[0]).max():.2e} rad, "
+          f"max |roll_mfmlab - roll_pydy| = {np.abs(roll - sol_p.y[0]).max():.2e} rad "
+          f"(roll amplitude {np.abs(roll).max():.2e} rad)")
+
+    fig = widgets.update()  # the widget's persistent figure (warm-up)
+    widgets.figure_png(fig)
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        widgets.figure_png(widgets.update({"rotor_speed": 1100.0 + 100.0 * len(times)}, fig=fig))
+        times.append(time.perf_counter() - t0)
+    med = statistics.median(times)
+    print(f"  slider update (simulate 10 s + redraw the figure in place + PNG): median {med * 1e3:.1f} ms of 7 "
+          f"(target < 100 ms)")
+    try:
+        import os
+        print(f"  load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    except OSError:  # pragma: no cover
+        pass
+    print(f"  feedback run peak |phi| = {np.abs(run_fb.df['phi']).max():.3f} rad")
+
+
+if __name__ == "__main__":
+    main()
