@@ -337,3 +337,16 @@ def test_step_rk4_reproduces_the_torque_free_symmetric_top():
         errs.append(np.linalg.norm(eom.angular_momentum(q, u) - H0) / np.linalg.norm(H0))
     assert errs[0] < 1e-8
     assert 3.0 < errs[0] / errs[1] < 5.0, errs
+
+
+def test_unwritable_cache_falls_back_to_a_temporary_directory(tmp_path, monkeypatch):
+    """If $MFMLAB_CACHE cannot hold a directory (here it is a regular file), compile_tree still
+    works, writing its module to a private temporary directory; the result equals Euler's equations."""
+    blocker = tmp_path / "not-a-dir"
+    blocker.write_text("x")
+    monkeypatch.setenv("MFMLAB_CACHE", str(blocker))
+    eom = compile_tree(BodyTree(g=0.0).add("box", mass=1.0, inertia=[1.0, 2.0, 3.0], joint=Free()))
+    assert not eom.module.__file__.startswith(str(blocker))
+    q, u = eom.make_state(omega=(1.0, 1.0, 1.0))
+    w, J = np.ones(3), np.diag([1.0, 2.0, 3.0])
+    assert np.allclose(eom.accelerations(q, u)[3:6], np.linalg.solve(J, -np.cross(w, J @ w)), atol=1e-14)

@@ -147,8 +147,12 @@ def load_module(tree: BodyTree, *, rebuild: bool = False) -> tuple[ModuleType, o
             pass
     sym = derive(tree)
     src = generate_source(sym, header) + f"\n{_END}\n"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    except OSError:  # cache directory not writable (e.g. a sandbox): use a private temporary one
+        path = Path(tempfile.mkdtemp(prefix="mfmlab-eom-")) / path.name
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
         fh.write(src)
     os.replace(tmp, path)  # atomic: parallel test workers never see half a file
