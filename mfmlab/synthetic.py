@@ -40,7 +40,7 @@ DEFAULT_SEED = 2017
 FS = 100.0  # Hz, QTM capture frequency of the campaign (model scale)
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class RollModel:
     """The synthetic barge's linear roll: φ̈ + 2ζω_n φ̇ + ω_n² φ = ω_n² κ (ω²/g) η (model scale).
 
@@ -128,8 +128,29 @@ def _frame(rng, t, roll, heave, pitch, lost) -> pd.DataFrame:
 
 
 def decay_run(*, seed: int, phi0_deg: float, duration_s: float, model: RollModel = RollModel(),
-              t_release_s: float = 1.0) -> tuple[pd.DataFrame, dict]:
-    """A roll decay run (model scale): held at φ0 for ``t_release_s``, then released."""
+              t_release_s: float = 1.0,  # s
+              ) -> tuple[pd.DataFrame, dict]:
+    """A roll decay run (model scale): held at φ0 for ``t_release_s``, then released from rest.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the noise, spikes and lost frames.
+    phi0_deg : float, deg
+        Initial heel angle.
+    duration_s : float, s
+        Record length at 100 Hz.
+    model : RollModel
+        The true roll system.
+    t_release_s : float, s
+        Time of release.
+
+    Returns
+    -------
+    (pandas.DataFrame, dict)
+        The 6DOF frame (SI, NaN rows = lost frames) and the sidecar fields (kind, truth, spike and
+        removed frame numbers, 1-based as QTM counts frames).
+    """
     rng = np.random.default_rng(seed)
     t = np.arange(int(round(duration_s * FS))) / FS
     tau = np.clip(t - t_release_s, 0, None)
@@ -143,8 +164,22 @@ def decay_run(*, seed: int, phi0_deg: float, duration_s: float, model: RollModel
 
 
 def regular_run(*, seed: int, period_s: float, wave_height_m: float, duration_s: float,
-                model: RollModel = RollModel(), ramp_s: float = 2.0) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """A regular-wave run in beam seas (model scale); returns motions, wave probe and sidecar."""
+                model: RollModel = RollModel(), ramp_s: float = 2.0,  # s
+                ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """A regular-wave run in beam seas (model scale): motions, wave probe and sidecar.
+
+    Parameters
+    ----------
+    seed : int
+    period_s : float, s
+        Wave period T.
+    wave_height_m : float, m
+        Wave height H = 2a.
+    duration_s : float, s
+    model : RollModel
+    ramp_s : float, s
+        Length of the cosine ramp-up of the wave maker.
+    """
     rng = np.random.default_rng(seed)
     t = np.arange(int(round(duration_s * FS))) / FS
     a = wave_height_m / 2.0
@@ -167,9 +202,27 @@ def regular_run(*, seed: int, period_s: float, wave_height_m: float, duration_s:
 
 
 def irregular_run(*, seed: int, hs_m: float, tp_s: float, duration_s: float, model: RollModel = RollModel(),
-                  gamma: float = 3.3, return_period_yr: int | None = None, f_max_hz: float = 4.0
+                  gamma: float = 3.3,  # -, JONSWAP peak enhancement
+                  return_period_yr: int | None = None,  # years, recorded only
+                  f_max_hz: float = 4.0,  # Hz, highest component
                   ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """An irregular (JONSWAP) run in beam seas; the record is one repeat period (Δf = 1/duration)."""
+    """An irregular (JONSWAP) run in beam seas; the record is one repeat period (Δf = 1/duration).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the random phases (and of the noise and defects).
+    hs_m : float, m
+        Significant wave height.
+    tp_s : float, s
+        Peak period.
+    duration_s : float, s
+        Record length = repeat period of the synthesis.
+    model : RollModel
+    gamma : float
+    return_period_yr : int, years, optional
+    f_max_hz : float, Hz
+    """
     rng = np.random.default_rng(seed)
     t = np.arange(int(round(duration_s * FS))) / FS
     df_ = 1.0 / duration_s
