@@ -276,3 +276,21 @@ def test_two_body_file_cut_inside_a_line_and_last_body_lost(tmp_path):
     p.write_text("\n".join(lines))
     with pytest.raises(QTMFormatError, match=r"line 32: 6 fields, expected 34"):
         read_qtm(p)
+
+
+def test_header_variants_file_version_events_and_prefixed_columns(tmp_path):
+    """FILE_VERSION and repeated EVENT lines are kept in .meta; a column header that prefixes every
+    column with the body name (newer QTM) reads the same as the classic one."""
+    lines = [_line(k) for k in range(1, 6)]
+    p = _file(tmp_path, lines)
+    text = p.read_text()
+    text = text.replace("NO_OF_FRAMES", "FILE_VERSION\t2.0.0\r\nNO_OF_FRAMES", 1)
+    text = text.replace("DATA_INCLUDED", "EVENT\tstart\t1\t0.000\r\nEVENT\tstop\t5\t0.040\r\nDATA_INCLUDED", 1)
+    for col in ["Y", "Z", "Roll", "Pitch", "Yaw", "Residual"] + [f"Rot[{i}]" for i in range(9)]:
+        text = text.replace(f"\t{col}\t", f"\tbarge {col}\t", 1)
+    q = tmp_path / "variant.tsv"
+    q.write_text(text)
+    a, b = read_qtm(p), read_qtm(q)
+    assert b.meta["FILE_VERSION"] == "2.0.0"
+    assert b.meta["EVENT"].splitlines() == ["start\t1\t0.000", "stop\t5\t0.040"]
+    assert np.array_equal(a.body().to_numpy(), b.body().to_numpy())

@@ -119,3 +119,17 @@ def test_roll_model_closed_forms():
     t = np.array([0.0, 1e-6])
     y = m.decay(t, phi0=0.1)
     assert abs(y[0] - 0.1) < 1e-15 and abs((y[1] - y[0]) / 1e-6) < 1e-4
+
+
+def test_campaign_table_has_the_columns_the_logbook_reads(regenerated):
+    """write_campaign's table: one row per run with file, kind, lc, direction, wave and truth columns;
+    every file it names exists."""
+    out, table = regenerated
+    need = {"file", "wave_file", "sidecar", "kind", "heading_deg", "direction", "lc", "seed", "period_s",
+            "wave_height_m", "hs_m", "tp_s", "return_period_yr", "natural_period_s", "damping_ratio",
+            "roll_rao_deg_per_m", "roll_sig_deg"}
+    assert need <= set(table.columns)
+    for _, r in table.iterrows():
+        assert (out / r.file).exists() and (out / r.sidecar).exists()
+        assert (out / r.wave_file).exists() if isinstance(r.wave_file, str) else r.kind == "decay"
+    assert table.loc[table.kind == "irregular", "return_period_yr"].tolist() == [10, 50, 10]
