@@ -59,6 +59,9 @@ class CompiledEOM:
         self.params = tree.parameters()
         self._bodies = tree.bodies
 
+    def __repr__(self) -> str:
+        return f"CompiledEOM(n={self.n}, essential velocities {self.names})"
+
     # -- state helpers --------------------------------------------------------------------------------
     def make_state(self, *, x=(0.0, 0.0, 0.0), R=None, angles=None, xdot=(0.0, 0.0, 0.0),
                    omega=(0.0, 0.0, 0.0), rates=None) -> tuple[np.ndarray, np.ndarray]:

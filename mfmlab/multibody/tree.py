@@ -114,6 +114,11 @@ class BodyTree:
         self.g = float(g)
         self._bodies: dict[str, Body] = {}
 
+    def __repr__(self) -> str:
+        parts = [f"{b.name}<-{b.parent}:{type(b.joint).__name__}{getattr(b.joint, 'axis', '')}"
+                 for b in self._bodies.values()]
+        return f"BodyTree({', '.join(parts)}; g={self.g} m/s^2)"
+
     # -- building -------------------------------------------------------------------------------------
     def add(self, name: str, *, mass: float, inertia, joint: Free | Revolute,
             parent: str | None = None) -> "BodyTree":
