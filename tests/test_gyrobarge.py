@@ -296,3 +296,18 @@ def test_fused_rotation_update_equals_frames_exp_so3():
         got = np.ascontiguousarray(R.copy())
         dyn._right_multiply_exp(got, th[0], th[1], th[2])
         np.testing.assert_allclose(got, want, atol=1e-15)
+
+
+def test_full_scale_is_the_froude_scaled_model():
+    """GyroBarge.floating at "full" scale is the "model" barge Froude-scaled (eqs 83–87): with waves × λ in
+    amplitude and × √λ in period, the roll at t√λ equals the model roll at t (angles are scale-free) to 1e-6
+    of the roll amplitude; open-loop gyros (period × √λ, rotor speed ÷ √λ) included."""
+    lam = 27.0
+    model = GyroBarge.floating("LC0", "model", waves=RegularWaves(amplitude=0.004, period=0.9),
+                               law=control.Sinusoid(amplitude=0.3, period=1.0), rotor_speed=20000.0)
+    full = GyroBarge.floating("LC0", "full", waves=RegularWaves(amplitude=0.004 * lam, period=0.9 * math.sqrt(lam)),
+                              rotor_speed=20000.0 / math.sqrt(lam))
+    rm = model.simulate(t_end=4.0, dt=1e-3, out_dt=0.01).df["roll"].to_numpy()
+    sq = math.sqrt(lam)
+    rf = full.simulate(t_end=4.0 * sq, dt=1e-3 * sq, out_dt=0.01 * sq).df["roll"].to_numpy()
+    np.testing.assert_allclose(rf, rm, atol=1e-6 * np.abs(rm).max())
