@@ -22,7 +22,7 @@ with Logbook.open(db, busy_timeout=float(busy)) as lb:
     print("ready", flush=True)
     t0 = time.perf_counter()
     for f in files:
-        lb.import_run(f, kind="decay", lc="LC0", on_duplicate="skip")
+        print("committed", lb.import_run(f, kind="decay", lc="LC0", on_duplicate="skip"), flush=True)
     print("done", time.perf_counter() - t0, flush=True)
 """
 
@@ -70,41 +70,44 @@ def campaign(tmp_path):
     return db, [str(f) for f in files]
 
 
-def test_sigkill_during_import_loses_nothing(campaign, tmp_path):
-    """An importer of 50 files is SIGKILLed 6 times at random moments (seeded RNG, delays drawn within
-    the measured length of an uninterrupted import); after every kill the logbook reopens, verify
-    reports no problem (orphan/unfinished raw files only), no run row is incomplete, every committed
-    run is still there; finishing the import then gives exactly the 50 files, each once."""
+def test_sigkill_during_import_loses_nothing(campaign):
+    """An importer of 50 files is SIGKILLed 6 times at random moments (seeded RNG: after a random
+    number of new runs, plus a random fraction of the time one import takes, so the kill falls
+    anywhere inside an import); after every kill the logbook reopens, verify reports no problem
+    (orphan/unfinished raw files only), no run row is incomplete, every run the importer reported as
+    returned (and every run seen before) is still there; finishing the import then gives exactly the
+    50 files, each once."""
     db, files = campaign
-    calib = tmp_path / "calib"
-    with Logbook.init(calib) as lb:
-        lb.new_session(operator="calibration", tank="-")
-    p = _spawn(IMPORTER, str(calib), "10", *files)
-    _wait_line(p, "ready")
-    span = float(_wait_line(p, "done").split()[1])  # s, length of one full import
-    p.wait(timeout=60)
     rng = np.random.default_rng(2017)
-    committed: set[str] = set()
+    known: set[int] = set()
     mid = 0
     for _ in range(6):
+        left = len(files) - len(known)
+        target = int(rng.integers(1, max(2, left // 4)))  # new runs to let through before the kill
         p = _spawn(IMPORTER, str(db), "10", *files)
         _wait_line(p, "ready")
-        left = 1.0 - len(committed) / len(files)  # the importer skips what is already in
-        time.sleep(rng.uniform(0.0, 0.9) * span * max(left, 0.1))
+        said, stamps = set(), []
+        while len(said - known) < target:
+            line = p.stdout.readline()
+            if not line.startswith("committed"):
+                break  # "done": everything was imported
+            said.add(int(line.split()[1]))
+            stamps.append(time.perf_counter())
+        dt = stamps[-1] - stamps[-2] if len(stamps) > 1 else 0.01  # s, one import
+        time.sleep(rng.uniform(0.0, 1.0) * dt)
         p.send_signal(signal.SIGKILL)
-        p.wait(timeout=30)
+        said |= {int(line.split()[1]) for line in p.communicate(timeout=30)[0].splitlines() if line.startswith("committed")}
         runs = _check_consistent(db)
-        now = set(runs["raw_sha256"])
-        assert committed <= now, "a committed run disappeared after SIGKILL"
-        mid += len(committed) < len(now) < len(files)
-        committed = now
+        assert known <= set(runs.index), "a committed run disappeared after SIGKILL"
+        assert said <= set(runs.index), f"runs {sorted(said - set(runs.index))} were reported committed but are gone"
+        mid += len(runs) < len(files)
+        known = set(runs.index)
     p = _spawn(IMPORTER, str(db), "10", *files)
-    _wait_line(p, "ready")
-    _wait_line(p, "done")
-    assert p.wait(timeout=60) == 0
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 0 and out.splitlines()[-1].startswith("done"), err
     runs = _check_consistent(db)
     assert sorted(runs["original_name"]) == sorted(Path(f).name for f in files)
-    print(f"{mid} of 6 kills landed mid-import; {len(committed)} runs were committed before the last kill")
+    print(f"{mid} of 6 kills landed mid-import; {len(known)} runs were in before the final import")
 
 
 def test_two_importers_at_once(campaign, tmp_path):
