@@ -99,7 +99,7 @@ class IrregularWaves:
     tp: float = 0.962  # s, Table 1 DIR1 model scale
     gamma: float = 3.3  # -
     heading_deg: float = 90.0  # deg
-    n_components: int = 200
+    n_components: int = 300
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -109,17 +109,25 @@ class IrregularWaves:
         if self.n_components < 1:
             raise ValueError(f"n_components must be >= 1, got {self.n_components}")
 
-    def components(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(amplitudes m, angular frequencies rad/s, phases rad): a_i = √(2 S(f_i) Δf), seeded phases."""
+    def frequencies(self) -> np.ndarray:
+        """Component frequencies f_i in Hz: ``n_components`` equally spaced over 0.5–3 f_p."""
         fp = 1.0 / self.tp
-        f = np.linspace(0.5 * fp, 3.0 * fp, self.n_components)
-        df = f[1] - f[0]
+        return np.linspace(0.5 * fp, 3.0 * fp, self.n_components)
+
+    def components(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(amplitudes m, angular frequencies rad/s, phases rad) of η(t) = Σ a_i cos(ω_i t + ε_i).
+
+        a_i = √(2 S(f_i) Δf_i) and phases drawn as ``mfmlab.hydro.waves.synthesize`` draws them for the
+        same seed, so ``Seakeeping.wave_elevation`` is the record that function makes. The record
+        repeats after 1/Δf = (n − 1)/(2.5 f_p) (≈ 115 s for 300 components at T_p = 0.962 s).
+        """
+        f = self.frequencies()
         S = _jonswap(f, hs=self.hs, tp=self.tp, gamma=self.gamma)  # m^2/Hz
+        df = np.gradient(f)
         rng = np.random.default_rng(self.seed)
-        # jitter the frequencies inside their bins so the record does not repeat
-        f = f + rng.uniform(-0.5, 0.5, f.size) * df
-        amp = np.sqrt(2.0 * S * df)  # a_i = √(2 S(f_i) Δf)
-        return amp, 2 * math.pi * f, rng.uniform(0.0, 2 * math.pi, f.size)
+        phase = rng.uniform(0.0, 2 * math.pi, f.size)
+        amp = np.sqrt(2.0 * S * df)  # a_i = √(2 S(f_i) Δf_i)
+        return amp, 2 * math.pi * f, phase
 
 
 def _jonswap(f: np.ndarray, *, hs: float, tp: float, gamma: float) -> np.ndarray:

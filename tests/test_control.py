@@ -78,3 +78,19 @@ def test_bad_law_parameters(make, word):
     """Bad law parameters raise ValueError naming the parameter."""
     with pytest.raises(ValueError, match=word):
         make()
+
+
+def test_irregular_sea_is_the_hydro_waves_record_with_the_right_hs():
+    """IrregularWaves (JONSWAP, seeded) gives the same elevation record as mfmlab.hydro.waves.synthesize for the
+    same spectrum and seed (1e-12 m), and 4√m0 of its components is Hs within 2 % (the 0.5–3 f_p band)."""
+    waves = pytest.importorskip("mfmlab.hydro.waves")
+    from mfmlab.seakeeping import IrregularWaves, Seakeeping
+
+    sea = IrregularWaves(hs=0.089, tp=0.962, seed=3)
+    sk = Seakeeping.from_loading_condition("LC0", waves=sea)
+    t = np.linspace(0.0, 30.0, 3001)
+    f = sea.frequencies()
+    want = waves.synthesize(t, f, waves.jonswap(f, hs=0.089, tp=0.962, gamma=3.3), seed=3)
+    np.testing.assert_allclose(sk.wave_elevation(t), want, atol=1e-12)
+    amp, _, _ = sea.components()
+    assert abs(4 * math.sqrt(np.sum(amp**2) / 2) / 0.089 - 1) < 0.02
