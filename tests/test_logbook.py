@@ -380,3 +380,16 @@ def test_cli_import_stops_at_first_bad_file_and_reports(tmp_path, capsys):
     assert main(["log", "import", "--db", db, a, b, "--kind", "decay", "--lc", "LC0", "--skip-duplicates"]) == 0
     out, _ = capsys.readouterr()
     assert f"run 2\t{b}" in out and f"skipped\t{a}\t(already run 1)" in out
+
+
+def test_rig_data_with_jitter_is_accepted_but_time_must_increase(lb):
+    """Rig samples taken over a serial line jitter: the rate is 1/median step (seeded jitter of ±2 ms on
+    a 50 ms step gives 20 Hz to 5 %); a time column that goes backwards is refused naming the row."""
+    rng = np.random.default_rng(5)
+    t = np.arange(40) * 0.05 + rng.uniform(-0.002, 0.002, 40)  # s
+    rid = lb.record_rig_run(pd.DataFrame({"rpm": np.full(40, 3000.0), "state": ["RUN"] * 40},
+                                         index=pd.Index(t, name="t")), program=1, url="mfmrig://")
+    assert lb.run(rid)["sample_rate_hz"] == pytest.approx(20.0, rel=0.05)
+    bad = pd.DataFrame({"rpm": [1.0, 2.0, 3.0]}, index=pd.Index([0.0, 0.1, 0.05], name="t"))
+    with pytest.raises(LogbookValidationError, match="must increase; row 3"):
+        lb.record_rig_run(bad, program=1, url="mfmrig://")

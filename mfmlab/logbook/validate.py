@@ -114,8 +114,8 @@ def inspect_raw(path: str | os.PathLike) -> RawInfo:
     """Sampling rate (Hz), frame count and duration (s) of a raw file.
 
     QTM exports (``.tsv``/``.txt``) are read with :func:`mfmlab.io.qtm.read_qtm` (the rate is
-    its ``FREQUENCY`` header); CSV files (rig runs) need a time column ``t`` in s with a
-    constant step.
+    its ``FREQUENCY`` header); CSV files (rig runs) need an increasing time column ``t`` in s (the rate
+    is 1/median step).
     """
     p = Path(path)
     if not p.is_file():
@@ -141,13 +141,16 @@ def inspect_raw(path: str | os.PathLike) -> RawInfo:
 
 
 def _csv_info(p: Path, t: np.ndarray) -> RawInfo:
+    """Rate (1/median step, Hz), frames and duration (s) of a time column; steps may jitter (a rig
+    logged over a serial line), but time must increase."""
     if t.size < 2 or not np.all(np.isfinite(t)):
         raise LogbookValidationError(f"file {p}: column 't' needs at least two finite times")
     dt = np.diff(t)
-    step = float(np.median(dt))
-    if step <= 0 or np.max(np.abs(dt - step)) > 1e-3 * step + 1e-9:
-        raise LogbookValidationError(f"file {p}: column 't' is not evenly spaced (median step {step!r} s)")
-    return RawInfo(rate=1.0 / step, n_frames=int(t.size), duration=float(t[-1] - t[0]))
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0))
+        raise LogbookValidationError(f"file {p}: column 't' must increase; row {i + 2} has t = {t[i + 1]!r} s "
+                                     f"after {t[i]!r} s")
+    return RawInfo(rate=1.0 / float(np.median(dt)), n_frames=int(t.size), duration=float(t[-1] - t[0]))
 
 
 def check_rate(declared: float | None, info: RawInfo, source: str) -> float:
