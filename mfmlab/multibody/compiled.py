@@ -12,6 +12,8 @@ Eq 80 is M*(q) u̇ + [N*(q, u) u − F*(q, τ, F, M^(w))] = 0; :meth:`CompiledEO
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from mfmlab.frames import check_rotation, exp_so3, rot_x, rot_y, rot_z
@@ -27,13 +29,16 @@ def _vec(a, n: int, name: str) -> np.ndarray:
     v = np.zeros(n) if a is None else np.ascontiguousarray(a, dtype=float).reshape(-1)
     if v.shape != (n,):
         raise ValueError(f"{name} must have {n} entries, got {v.size}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"{name} contains NaN or inf: {v}")
     return v
 
 
 class CompiledEOM:
     """Fast numeric M*, N*u − F*, B of a :class:`BodyTree` (eqs 51, 80, 93–95).
 
-    Build it with :func:`compile_tree` (or ``BodyTree.compile()``-style helper ``compile_tree(tree)``).
+    Build it with :func:`compile_tree`. It keeps a copy of the tree: changing the tree afterwards does
+    not change a compiled object (compile again).
 
     Attributes
     ----------
@@ -50,6 +55,7 @@ class CompiledEOM:
     """
 
     def __init__(self, tree: BodyTree, module, symbolic=None):
+        tree = copy.deepcopy(tree)
         self.tree = tree
         self.module = module
         self.symbolic = symbolic
