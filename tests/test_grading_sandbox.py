@@ -1,0 +1,81 @@
+"""What a sandboxed kernel sees: its uid, limits, folders and environment (probed from inside).
+
+A tiny submission defines `probe()`, which reports from inside the kernel; a test in the grader's
+process checks each value against the configured `Limits` exactly.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from mfmlab.grading.grade import grade_notebook
+from mfmlab.grading.sandbox import UID_BASE, UID_COUNT, Limits, isolation_available
+
+pytestmark = pytest.mark.skipif(not isolation_available(),
+                                reason="the sandbox probe needs root on Linux (separate uid, mount namespace)")
+
+PROBE = '''
+import os, resource
+def probe(paths):
+    out = {"uid": os.getuid(), "gid": os.getgid(), "groups": os.getgroups(), "cwd": os.getcwd(),
+           "env": sorted(os.environ), "home": os.environ.get("HOME"), "tmp": sorted(os.listdir("/tmp"))}
+    for name in ("AS", "CPU", "NPROC", "FSIZE", "CORE"):
+        out[name] = list(resource.getrlimit(getattr(resource, "RLIMIT_" + name)))
+    out["visible"] = {}
+    for p in paths:  # readable and non-empty?
+        try:
+            out["visible"][p] = bool(os.listdir(p)) if os.path.isdir(p) else bool(open(p).read(1))
+        except OSError:
+            out["visible"][p] = False
+    try:
+        with open("big.bin", "wb") as f:
+            f.write(b"0" * (2 * 2**20 + 1))
+        out["big_file"] = "written"
+    except OSError as exc:
+        out["big_file"] = type(exc).__name__
+    return out
+'''
+
+
+def test_kernel_runs_unprivileged_limited_and_blind(tmp_path, monkeypatch):
+    """uid from the pool (not 0), no groups, cwd/HOME = the private copy, rlimits = Limits (AS 1024 MB,
+    CPU 50 s, NPROC 40, FSIZE 2 MB, no core), a 2 MB + 1 byte file refused, /tmp empty, the tests
+    folder, the submissions folder, root's home and solutions/ invisible, no grader variable leaked."""
+    monkeypatch.setenv("MFMLAB_GRADER_SECRET", "must-not-leak")
+    root = Path(__file__).resolve().parents[1]
+    sub, tests = tmp_path / "subs" / "probe", tmp_path / "tests"
+    sub.mkdir(parents=True)
+    tests.mkdir(mode=0o700)
+    nb = nbformat.v4.new_notebook(metadata={"kernelspec": {"name": "mfmlab", "display_name": "x", "language": "python"}})
+    nb.cells.append(nbformat.v4.new_code_cell(PROBE))
+    nbformat.write(nb, sub / "probe.ipynb")
+    hidden = [str(tests), str(sub), str(Path.home()), str(root / "solutions")]
+    (tests / "probe.py").write_text(f'''
+from mfmlab.grading import test
+@test("q1", points=1)
+def test_probe(ns):
+    p = ns["probe"]({hidden!r})
+    bad = []
+    if not ({UID_BASE} <= p["uid"] < {UID_BASE + UID_COUNT}) or p["gid"] != p["uid"] or p["groups"]:
+        bad.append(("uid", p["uid"], p["gid"], p["groups"]))
+    if p["cwd"] != "/tmp/sandbox" or p["home"] != "/tmp/sandbox":
+        bad.append(("cwd", p["cwd"], p["home"]))
+    want = {{"AS": [1024 * 2**20] * 2, "CPU": [50, 52], "NPROC": [40, 40], "FSIZE": [2 * 2**20] * 2, "CORE": [0, 0]}}
+    bad += [(k, p[k], v) for k, v in want.items() if p[k] != v]
+    if p["big_file"] != "OSError":
+        bad.append(("fsize", p["big_file"]))
+    if p["tmp"] != ["sandbox"]:
+        bad.append(("tmp", p["tmp"]))
+    bad += [("visible", k) for k, v in p["visible"].items() if v]
+    if "MFMLAB_GRADER_SECRET" in p["env"]:
+        bad.append("env leaked")
+    assert not bad, bad
+''')
+    limits = Limits(timeout_s=50, memory_mb=1024, nproc=40, fsize_mb=2)
+    res = grade_notebook(sub / "probe.ipynb", tests / "probe.py", limits=limits, hide=[root / "solutions"])
+    out = res["outcomes"][0]
+    assert out["status"] == "pass", out["message"]
+    assert res["isolation"] == "uid+mount-namespace"
