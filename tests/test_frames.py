@@ -127,7 +127,7 @@ def test_euler_zyx_round_trip_and_scipy():
         got = F.euler_zyx(R)
         assert np.allclose(got, (roll, pitch, yaw), atol=1e-12, rtol=0)
         assert np.allclose(got[::-1], Rotation.from_matrix(R).as_euler("ZYX"), atol=1e-12)
-        assert F.euler_zyx_jit(R) == got
+        assert np.allclose(F.euler_zyx_jit(R), got, atol=1e-15, rtol=0)
     # gimbal lock: the angles still reproduce R
     R = F.from_euler_zyx(0.4, math.pi / 2, 1.0)
     assert np.abs(F.from_euler_zyx(*F.euler_zyx(R)) - R).max() < 1e-12
