@@ -311,3 +311,37 @@ def test_full_scale_is_the_froude_scaled_model():
     sq = math.sqrt(lam)
     rf = full.simulate(t_end=4.0 * sq, dt=1e-3 * sq, out_dt=0.01 * sq).df["roll"].to_numpy()
     np.testing.assert_allclose(rf, rm, atol=1e-6 * np.abs(rm).max())
+
+
+def test_plots_return_figures_and_animation_is_browser_html():
+    """Every plot helper returns a Figure; animate() gives self-contained JS/HTML (FuncAnimation.to_jshtml)
+    with one frame per 1/fps s."""
+    from matplotlib.figure import Figure
+
+    from mfmlab.gyro.study import convergence_study
+    from mfmlab.plotting.gyrobarge import plot_convergence
+
+    run = THESIS.simulate(t_end=0.5, dt=1e-3, out_dt=0.01)
+    assert isinstance(run.plot_rates(), Figure) and isinstance(run.plot_angles(), Figure)
+    table = convergence_study(THESIS.replace(mirror=False), dts=(0.02, 0.01), t_end=0.4)
+    assert isinstance(plot_convergence(table), Figure)
+    html = run.animate(fps=10)
+    assert html.count("<script") >= 1
+    assert html.count("data:image/png;base64") == 6  # frames at 0.0, 0.1, …, 0.5 s
+
+
+def test_stepper_bad_input_and_rotor_speed_change():
+    """The stepper refuses a negative duration or NaN angle by name; set_rotor_speed changes the gyro
+    moment (from rest, ω1 after a ramp scales with ψ̇, first integral: ω1 ∝ ψ̇ sin φ / J11)."""
+    st = THESIS.stepper(dt=1e-3)
+    with pytest.raises(ValueError, match="duration"):
+        st.advance(-0.1, 0.0, 0.0)
+    with pytest.raises(ValueError, match="phi"):
+        st.advance(0.1, float("nan"), 0.0)
+    st.advance(0.1, 0.0, 1.0)
+    w_a = st.roll_rate
+    st2 = THESIS.stepper(dt=1e-3)
+    st2.set_rotor_speed(2200.0)
+    st2.advance(0.1, 0.0, 1.0)
+    assert st2.roll_rate == pytest.approx(2 * w_a, rel=1e-9)
+    assert w_a == pytest.approx(float(THESIS.roll_rate_from_rest(0.1)), rel=1e-9)
