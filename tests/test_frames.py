@@ -120,7 +120,7 @@ def test_rotation_update_is_exact_for_constant_omega(update):
 
 def test_euler_zyx_round_trip_and_scipy():
     """euler_zyx inverts R = Rz(yaw)Ry(pitch)Rx(roll) (conventions.md) and matches scipy's
-    intrinsic 'ZYX' angles, to 1e-12; the numba twin gives identical numbers."""
+    intrinsic 'ZYX' angles, to 1e-12; the numba twin agrees to 1e-15."""
     rng = np.random.default_rng(RNG_SEED)
     for roll, pitch, yaw in zip(rng.uniform(-3, 3, 50), rng.uniform(-1.5, 1.5, 50), rng.uniform(-3, 3, 50)):
         R = F.from_euler_zyx(roll, pitch, yaw)
