@@ -133,3 +133,15 @@ def test_campaign_table_has_the_columns_the_logbook_reads(regenerated):
         assert (out / r.file).exists() and (out / r.sidecar).exists()
         assert (out / r.wave_file).exists() if isinstance(r.wave_file, str) else r.kind == "decay"
     assert table.loc[table.kind == "irregular", "return_period_yr"].tolist() == [10, 50, 10]
+
+
+def test_decay_reproduces_table3_test16():
+    """The synthetic barge is built on Table 3, test 16: the analysis of its decay runs gives the printed
+    period 0.845 s as the damped period (±0.5 %) and the printed coefficient −0.724 as σ in 1/s (±1 %)."""
+    from mfmlab.io.tables import load
+
+    t16 = load("table03").set_index("test_no").loc[16]
+    for k in (1, 2, 3):
+        r = DecayTest.from_qtm(DATA / f"synthetic_decay_{k:02d}.tsv").analyse()
+        assert abs(r.damped_period_s / t16.natural_period_s - 1) < 0.005
+        assert abs(r.sigma_per_s / t16.damping_coefficient - 1) < 0.01
