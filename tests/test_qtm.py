@@ -294,3 +294,14 @@ def test_header_variants_file_version_events_and_prefixed_columns(tmp_path):
     assert b.meta["FILE_VERSION"] == "2.0.0"
     assert b.meta["EVENT"].splitlines() == ["start\t1\t0.000", "stop\t5\t0.040"]
     assert np.array_equal(a.body().to_numpy(), b.body().to_numpy())
+
+
+def test_body_names_missing_empty_or_duplicated(tmp_path):
+    p = _file(tmp_path, [_line(k) for k in range(1, 4)])
+    raw = p.read_bytes()
+    for new, msg in ((b"", "no BODY_NAMES line"), (b"BODY_NAMES\t\r\n", "empty body name"),
+                     (b"BODY_NAMES\tbarge\tbarge\r\n", "lists a body twice")):
+        q = tmp_path / "b.tsv"
+        q.write_bytes(raw.replace(b"BODY_NAMES\tbarge\r\n", new))
+        with pytest.raises(QTMFormatError, match=msg):
+            read_qtm(q)

@@ -177,13 +177,18 @@ def read_qtm(path: str | Path, *, body: str | None = None, strict: bool = True) 
     meta, header_cols, first = _parse_header(head, src)
     corrections: list[str] = []
 
-    bodies = meta.get("BODY_NAMES", "").split("\t") if meta.get("BODY_NAMES") else []
+    if "BODY_NAMES" not in meta:
+        raise QTMFormatError(f"{src}: header has no BODY_NAMES line; a QTM 6D export lists its bodies there")
+    bodies = [b.strip() for b in meta["BODY_NAMES"].split("\t")]
+    if not all(bodies):
+        raise QTMFormatError(f"{src}: header field BODY_NAMES has an empty body name ({meta['BODY_NAMES']!r}); "
+                             "name every rigid body in QTM and export again")
+    if len(set(bodies)) != len(bodies):
+        raise QTMFormatError(f"{src}: header field BODY_NAMES lists a body twice: {bodies}")
     n_bodies_hdr = _int_field(meta, "NO_OF_BODIES", src)
     if n_bodies_hdr is not None and n_bodies_hdr != len(bodies):
         raise QTMFormatError(f"{src}: header NO_OF_BODIES is {n_bodies_hdr} but BODY_NAMES lists "
                              f"{len(bodies)} names {bodies}")
-    if not bodies:
-        raise QTMFormatError(f"{src}: header has no BODY_NAMES line; a QTM 6D export lists its bodies there")
     n_cols = 2 + _PER_BODY * len(bodies)
     _check_column_header(header_cols, bodies, src, first)
     freq = _float_field(meta, "FREQUENCY", src)
