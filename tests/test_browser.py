@@ -338,7 +338,7 @@ def test_notebook_renders_and_runs_cleanly(lab, nb: Path):
     """Run All in JupyterLab: every code cell runs, no error output, no failed render, no console error."""
     state = _open_and_run(lab, f"notebooks/{nb.name}")
     problems = lab.problems()
-    lab.shot(nb.stem)
+    lab.shot_notebook(nb.stem)
     assert problems == [], f"{nb.name}: {problems}"
     assert state["unrun"] == 0, f"{nb.name}: {state['unrun']} of {state['code']} code cells did not run"
     lab.save_and_close()

@@ -151,6 +151,7 @@ class LabPage:
             self.page.goto(self.server.lab_url(path))
             self.page.wait_for_function("() => window.jupyterapp && window.jupyterapp.started !== undefined",
                                         timeout=timeout * 1000)
+            self.page.evaluate("() => window.jupyterapp.restored.then(() => window.jupyterapp.shell.collapseLeft())")
             self._loaded = True
         else:
             self.page.evaluate("(p) => window.jupyterapp.commands.execute('docmanager:open', "
@@ -304,6 +305,22 @@ class LabPage:
         return first, later
 
     # -- screenshots -----------------------------------------------------------------------------------------
+    def shot_notebook(self, name: str, *, max_height: int = 16000) -> Path:  # px
+        """Screenshot of the whole notebook: the window is made tall enough to show every cell, then restored."""
+        scroller = ".jp-NotebookPanel:not(.lm-mod-hidden) .jp-WindowedPanel-outer"
+        extra = self.page.evaluate("(sel) => { const n = document.querySelector(sel);"
+                                   " return n ? n.scrollHeight - n.clientHeight : 0; }", scroller)
+        size = self.page.viewport_size
+        tall = min(size["height"] + max(int(extra), 0) + 40, max_height)
+        self.page.set_viewport_size({"width": size["width"], "height": tall})
+        try:
+            self.page.evaluate("(sel) => new Promise(r => { const n = document.querySelector(sel);"
+                               " if (n) n.scrollTop = 0; requestAnimationFrame(() => requestAnimationFrame(r)); })",
+                               scroller)
+            return self.shot(name)
+        finally:
+            self.page.set_viewport_size(size)
+
     def shot(self, name: str, locator=None) -> Path:
         """Save a screenshot (of ``locator``, else of the window) as ``<shots>/<name>.png``; return the path."""
         path = self.shots / f"{name}.png"
