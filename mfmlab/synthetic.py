@@ -333,6 +333,7 @@ def write_campaign(out_dir: str | Path, *, seed: int = DEFAULT_SEED, scale: str 
                 "true_model": dataclasses.asdict(model), "noise": NOISE,
                 "regenerate": f"python -m mfmlab.synthetic <dir> --seed {seed}" + (" --scale full" if scale == "full" else ""),
                 **side}
+        side = _rounded(side)
         (out / f"{name}.json").write_text(json.dumps(side, indent=1, sort_keys=True) + "\n")
         w = side.get("wave") or {}
         tr = side["truth"]
@@ -345,6 +346,18 @@ def write_campaign(out_dir: str | Path, *, seed: int = DEFAULT_SEED, scale: str 
                      "n_removed_frames": len(side["removed_frames"])})
     table = pd.DataFrame(rows)
     return table
+
+
+def _rounded(obj):
+    """Floats to 12 significant digits, so that a last-bit difference of a maths library (e.g. SIMD
+    cos on another CPU) cannot change the committed sidecars."""
+    if isinstance(obj, float):
+        return float(f"{obj:.12g}")
+    if isinstance(obj, dict):
+        return {k: _rounded(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_rounded(v) for v in obj]
+    return obj
 
 
 def _side_to_full(side: dict, lam: float) -> dict:

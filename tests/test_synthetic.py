@@ -105,7 +105,7 @@ def test_full_scale_campaign_is_froude_scaled(tmp_path):
     m = RollModel()
     assert abs(r.natural_period_s / (m.tn * math.sqrt(27)) - 1) < 0.01
     assert abs(r.damping_ratio / m.zeta - 1) < 0.01
-    assert abs(table.natural_period_s[0] / (m.tn * math.sqrt(27)) - 1) < 1e-12
+    assert abs(table.natural_period_s[0] / (m.tn * math.sqrt(27)) - 1) < 1e-9  # sidecars keep 12 digits
     with pytest.raises(ValueError, match="scale must be"):
         write_campaign(tmp_path, seed=1, scale="half")
 
