@@ -27,6 +27,7 @@ import numpy as np
 from mfmlab import control
 from mfmlab.frames import from_euler_zyx
 from mfmlab.gyro import dynamics as dyn
+from mfmlab.gyro import integrator as integ
 from mfmlab.gyro.run import Run, SimulationDiverged, build_df, diverged_message, isclose_multiple
 from mfmlab.seakeeping import IrregularWaves, RegularWaves, Seakeeping
 
@@ -365,47 +366,20 @@ class GyroBarge:
         if method == "rk4":
             n = int(round(t_end / dt))
             every = int(round(out_dt / dt))
-            T, W, RR, Ph, PD, status, t_fail = dyn.integrate(
+            T, W, RR, Ph, PD, status, t_fail = integ.integrate(
                 w0, R0, phi0, phi_dot0, 0.0, dt, n, every, kind, lp, P["J0"], P["gp"], P["hp"],
                 P["waves"], 1 if rotation == "midpoint" else 0, max_rate)
             if status:
                 raise SimulationDiverged(diverged_message(status, t_fail, max_rate))
         else:
-            T, W, RR, Ph, PD = self._dop853(t_end, out_dt, w0, R0, phi0, phi_dot0, kind, lp, P, rtol, atol, max_rate)
+            T, W, RR, Ph, PD = integ.solve_dop853(t_end, out_dt, w0, R0, phi0, phi_dot0, kind, lp, P, rtol, atol,
+                                                  max_rate)
         df, RR = build_df(T, W, RR, Ph, PD)
         sk = self._seakeeping() if model == "full" else None
         if sk is not None and sk.waves is not None:
             df["wave_elevation"] = sk.wave_elevation(df.index.to_numpy())
         return Run(df=df, R=RR, barge=self, model=model, method=method, dt=dt if method == "rk4" else out_dt,
                    meta={"rotation": rotation, "out_dt": out_dt, "rtol": rtol, "atol": atol})
-
-    def _dop853(self, t_end, out_dt, w0, R0, phi0, phi_dot0, kind, lp, P, rtol, atol, max_rate):
-        from scipy.integrate import solve_ivp
-
-        y0 = np.concatenate([w0, R0.reshape(9), [phi0, phi_dot0]])
-        n = int(round(t_end / out_dt))
-        t_eval = np.linspace(0.0, t_end, n + 1)
-        args = (kind, lp, P["J0"], P["gp"], P["hp"], P["waves"])
-
-        def blowup(t, y, *a):
-            return max_rate - np.max(np.abs(y[:3])) if np.all(np.isfinite(y)) else -1.0
-        blowup.terminal = True
-        sol = solve_ivp(dyn.rhs_ivp, (0.0, t_end), y0, method="DOP853", t_eval=t_eval, rtol=rtol,
-                        atol=atol, args=args, events=blowup)
-        if sol.status == 1 or not sol.success or sol.y.shape[1] != t_eval.size:
-            t_fail = float(sol.t[-1]) if sol.t.size else 0.0
-            bad = int(np.argmax(np.abs(sol.y[:3, -1]))) + 1 if sol.y.size else 1
-            raise SimulationDiverged(diverged_message(bad, t_fail, max_rate) + f" (solve_ivp: {sol.message})")
-        Y = sol.y.T
-        RR = Y[:, 3:12].reshape(-1, 3, 3)
-        U, _, Vt = np.linalg.svd(RR)  # project onto SO(3) for output (drift is ~rtol)
-        RR = U @ Vt
-        if kind == dyn.LAW_FEEDBACK:
-            Ph, PD = Y[:, 12], Y[:, 13]
-        else:
-            vals = np.array([dyn.gimbal_law(kind, lp, t, 0.0, 0.0, 0.0)[:2] for t in t_eval])
-            Ph, PD = vals[:, 0], vals[:, 1]
-        return t_eval, Y[:, :3], RR, Ph, PD
 
     def stepper(self, *, dt: float = 1e-3, model: str | None = None):  # s
         """A step-by-step integrator for the rig emulator; see :class:`mfmlab.gyro.stepper.BargeStepper`."""

@@ -294,7 +294,9 @@ def test_fused_rotation_update_equals_frames_exp_so3():
         th = rng.normal(scale=scale, size=3)
         want = R @ exp_so3_jit(th)
         got = np.ascontiguousarray(R.copy())
-        dyn._right_multiply_exp(got, th[0], th[1], th[2])
+        from mfmlab.gyro.integrator import _right_multiply_exp
+
+        _right_multiply_exp(got, th[0], th[1], th[2])
         np.testing.assert_allclose(got, want, atol=1e-15)
 
 

@@ -1,6 +1,8 @@
 """Internals of the gyro-barge simulator; the public face is ``mfmlab.gyrobarge``.
 
-- ``dynamics``: compiled equations of motion (corrected eqs 100–102) and the RK4 + exp-map loop;
+- ``dynamics``: compiled equations of motion (corrected eqs 100–102), gimbal laws, hydro moment;
+- ``integrator``: the RK4 + exp-map loop (eqs 103–105) and the DOP853 reference;
+- ``study``: parameter and convergence studies;
 - ``run``: :class:`Run`, the result of a simulation (DataFrame + plots);
 - ``stepper``: :class:`BargeStepper`, step-by-step integration for the rig emulator.
 """

@@ -29,9 +29,7 @@ External moment M (barge axes) of the floating model (``mfmlab.seakeeping``): me
 moment M = −Δ g (GM_T R₃₂, −GM_L R₃₁, 0) (R₃ⱼ = entries of the bottom row of R, so
 R₃₂ = cos θ sin φ_roll), linear + quadratic damping, and wave moments Σ Aᵢ cos(ωᵢ t + εᵢ).
 
-Everything here is numba-compiled; the integrator is RK4 on ω with the Lie-group (RKMK)
-rotation update R(t+Δt) = R(t) exp(θ̂), θ ≈ ∫ω dt to 4th order (eq 104 generalised; ``rot_mode=1``
-gives eq 104 literally, ω(t+Δt/2) ≈ (ω_n + ω_{n+1})/2, which is 2nd order).
+Everything here is numba-compiled; the fixed-step integrator is in ``mfmlab.gyro.integrator``.
 """
 from __future__ import annotations
 
@@ -40,12 +38,11 @@ import math
 import numba
 import numpy as np
 
-from mfmlab.frames import exp_so3_jit
 
 __all__ = [
     "LAW_SINE", "LAW_PIECEWISE", "LAW_FEEDBACK", "LAW_RAMP",
     "GP_SIZE", "HP_SIZE",
-    "omega_dot_general", "gimbal_law", "rhs", "integrate", "rhs_ivp", "external_moment",
+    "omega_dot_general", "gimbal_law", "rhs", "rhs_ivp", "external_moment",
 ]
 
 LAW_SINE = 0       # φ = A sin(2πt/T + ε)                     (eq 108)
@@ -242,187 +239,6 @@ def rhs(t, w, R, phi_s, dphi_s, kind, lp, J0, gp, hp, waves):
     a0, a1, a2, dphi, ddphi = _rhs(t, w[0], w[1], w[2], R[2, 0], R[2, 1], phi_s, dphi_s, kind, lp,
                                    J0, gp, hp, waves)
     return np.array([a0, a1, a2]), dphi, ddphi
-
-
-@numba.njit(cache=True)
-def _row_times_exp(r0, r1, r2, t0, t1, t2):
-    # rᵀ exp(θ̂) = (exp(−θ̂) r)ᵀ = r − a θ×r + b θ×(θ×r)  (Rodrigues, eq 105 corrected)
-    th2 = t0 * t0 + t1 * t1 + t2 * t2
-    if th2 < 1e-6:
-        a = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
-        b = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
-    else:
-        th = math.sqrt(th2)
-        a = math.sin(th) / th
-        b = (1.0 - math.cos(th)) / th2
-    c0 = t1 * r2 - t2 * r1
-    c1 = t2 * r0 - t0 * r2
-    c2 = t0 * r1 - t1 * r0
-    d0 = t1 * c2 - t2 * c1
-    d1 = t2 * c0 - t0 * c2
-    return r0 - a * c0 + b * d0, r1 - a * c1 + b * d1
-
-
-@numba.njit(cache=True)
-def _right_multiply_exp(R, t0, t1, t2):
-    """R ← R·exp(θ̂) in place, with the same Rodrigues coefficients as ``frames.exp_so3_jit`` (eq 105
-    corrected); fused so the hot loop allocates nothing (tests check it equals R @ exp_so3_jit(θ))."""
-    th2 = t0 * t0 + t1 * t1 + t2 * t2
-    if th2 < 1e-6:  # θ < 1e-3 rad: Taylor series, as frames.exp_so3
-        a = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
-        b = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
-    else:
-        th = math.sqrt(th2)
-        a = math.sin(th) / th
-        b = (1.0 - math.cos(th)) / th2
-    # E = I + a Θ + b Θ², Θ = hat(θ); Θ² = θθᵀ − |θ|² I
-    e00 = 1.0 + b * (t0 * t0 - th2)
-    e11 = 1.0 + b * (t1 * t1 - th2)
-    e22 = 1.0 + b * (t2 * t2 - th2)
-    e01 = -a * t2 + b * t0 * t1
-    e10 = a * t2 + b * t0 * t1
-    e02 = a * t1 + b * t0 * t2
-    e20 = -a * t1 + b * t0 * t2
-    e12 = -a * t0 + b * t1 * t2
-    e21 = a * t0 + b * t1 * t2
-    for i in range(3):
-        r0 = R[i, 0]
-        r1 = R[i, 1]
-        r2 = R[i, 2]
-        R[i, 0] = r0 * e00 + r1 * e10 + r2 * e20
-        R[i, 1] = r0 * e01 + r1 * e11 + r2 * e21
-        R[i, 2] = r0 * e02 + r1 * e12 + r2 * e22
-
-
-@numba.njit(cache=True)
-def _dexpinv(th0, th1, th2, w0, w1, w2):
-    # R = R_n exp(θ̂), Ṙ = R ω̂ (body-frame ω, right trivialisation) ⇒ θ̇ = dexp⁻¹_{−θ}(ω)
-    #   ≈ ω + ½ θ×ω + (1/12) θ×(θ×ω), enough for 4th order (Munthe-Kaas 1998)
-    c0 = th1 * w2 - th2 * w1
-    c1 = th2 * w0 - th0 * w2
-    c2 = th0 * w1 - th1 * w0
-    d0 = th1 * c2 - th2 * c1
-    d1 = th2 * c0 - th0 * c2
-    d2 = th0 * c1 - th1 * c0
-    return w0 + 0.5 * c0 + d0 / 12.0, w1 + 0.5 * c1 + d1 / 12.0, w2 + 0.5 * c2 + d2 / 12.0
-
-
-@numba.njit(cache=True)
-def _status(w0, w1, w2, phi, dphi, wmax):
-    # 0 = fine; 1..3 = ω component out of range / not finite; 4 = φ; 5 = φ̇
-    if not (abs(w0) <= wmax):
-        return 1
-    if not (abs(w1) <= wmax):
-        return 2
-    if not (abs(w2) <= wmax):
-        return 3
-    if not math.isfinite(phi):
-        return 4
-    if not math.isfinite(dphi):
-        return 5
-    return 0
-
-
-@numba.njit(cache=True)
-def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp, waves, rot_mode, wmax):
-    """Fixed-step RK4 + exp-map integration; returns (t, ω, R, φ, φ̇, status, fail_time).
-
-    RK4 on (ω, φ, φ̇) and on the rotation vector θ of the step (RKMK4: θ̇ = dexp⁻¹_{−θ} ω, θ(t_n) = 0),
-    then R_{n+1} = R_n exp(θ̂) (eq 104 generalised; exp by the corrected eq 105, frames.exp_so3_jit).
-    ``rot_mode = 1``: eq 104 as printed, θ = Δt (ω_n + ω_{n+1})/2. Output every ``every`` steps
-    (first row = initial state). ``status`` 0 = ok, 1–3 = |ω_i| > wmax or not finite, 4/5 =
-    φ/φ̇ not finite; rows after the failure are not returned.
-    """
-    n_out = n_steps // every + 1
-    T = np.empty(n_out)
-    W = np.empty((n_out, 3))
-    RR = np.empty((n_out, 3, 3))
-    P = np.empty(n_out)
-    PD = np.empty(n_out)
-    x0 = w0[0]
-    x1 = w0[1]
-    x2 = w0[2]
-    R = R0.copy()
-    ps = phi0
-    pd = dphi0
-    feedback = kind == LAW_FEEDBACK
-    if not feedback:
-        ps, pd, _ = gimbal_law(kind, lp, t0, ps, pd, x0)
-    T[0] = t0
-    W[0, 0] = x0
-    W[0, 1] = x1
-    W[0, 2] = x2
-    RR[0] = R
-    P[0] = ps
-    PD[0] = pd
-    j = 1
-    h2 = 0.5 * dt
-    th = np.empty(3)
-    # a piecewise law's rate switch on a step boundary belongs to the next step: evaluate the last
-    # stage just before it (left limit), so steps aligned with the switches stay 4th-order accurate
-    eps4 = 1e-9 * dt if kind == LAW_PIECEWISE else 0.0
-    for i in range(n_steps):
-        t = t0 + i * dt
-        t4 = t + dt - eps4
-        b0 = R[2, 0]
-        b1 = R[2, 1]
-        b2 = R[2, 2]
-        # stage 1 (θ = 0)
-        k1a, k1b, k1c, k1p, k1d = _rhs(t, x0, x1, x2, b0, b1, ps, pd, kind, lp, J0, gp, hp, waves)
-        q1a, q1b, q1c = x0, x1, x2
-        # stage 2
-        ya, yb, yc = x0 + h2 * k1a, x1 + h2 * k1b, x2 + h2 * k1c
-        ta, tb, tc = h2 * q1a, h2 * q1b, h2 * q1c
-        s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k2a, k2b, k2c, k2p, k2d = _rhs(t + h2, ya, yb, yc, s20, s21, ps + h2 * k1p, pd + h2 * k1d,
-                                       kind, lp, J0, gp, hp, waves)
-        q2a, q2b, q2c = _dexpinv(ta, tb, tc, ya, yb, yc)
-        # stage 3
-        ya, yb, yc = x0 + h2 * k2a, x1 + h2 * k2b, x2 + h2 * k2c
-        ta, tb, tc = h2 * q2a, h2 * q2b, h2 * q2c
-        s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k3a, k3b, k3c, k3p, k3d = _rhs(t + h2, ya, yb, yc, s20, s21, ps + h2 * k2p, pd + h2 * k2d,
-                                       kind, lp, J0, gp, hp, waves)
-        q3a, q3b, q3c = _dexpinv(ta, tb, tc, ya, yb, yc)
-        # stage 4
-        ya, yb, yc = x0 + dt * k3a, x1 + dt * k3b, x2 + dt * k3c
-        ta, tb, tc = dt * q3a, dt * q3b, dt * q3c
-        s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k4a, k4b, k4c, k4p, k4d = _rhs(t4, ya, yb, yc, s20, s21, ps + dt * k3p, pd + dt * k3d,
-                                       kind, lp, J0, gp, hp, waves)
-        q4a, q4b, q4c = _dexpinv(ta, tb, tc, ya, yb, yc)
-        f = dt / 6.0
-        n0 = x0 + f * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)  # RK4 on ω
-        n1 = x1 + f * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
-        n2 = x2 + f * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
-        if rot_mode == 1:
-            th[0] = dt * 0.5 * (x0 + n0)  # eq 104 as printed: Δt ω(t + Δt/2)
-            th[1] = dt * 0.5 * (x1 + n1)
-            th[2] = dt * 0.5 * (x2 + n2)
-            R = R @ exp_so3_jit(th)  # R(t+Δt) = R(t) exp(Δt ω̂(t+Δt/2)) (eq 104)
-        else:
-            # θ = ∫ω dt (RKMK4); R(t+Δt) = R(t) exp(θ̂) (eq 104 generalised), in place
-            _right_multiply_exp(R, f * (q1a + 2.0 * q2a + 2.0 * q3a + q4a), f * (q1b + 2.0 * q2b + 2.0 * q3b + q4b),
-                                f * (q1c + 2.0 * q2c + 2.0 * q3c + q4c))
-        x0, x1, x2 = n0, n1, n2
-        if feedback:
-            ps += f * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
-            pd += f * (k1d + 2.0 * k2d + 2.0 * k3d + k4d)
-        else:
-            ps, pd, _ = gimbal_law(kind, lp, t + dt, ps, pd, x0)
-        bad = _status(x0, x1, x2, ps, pd, wmax)
-        if bad:
-            return T[:j], W[:j], RR[:j], P[:j], PD[:j], bad, t + dt
-        if (i + 1) % every == 0:
-            T[j] = t0 + (i + 1) * dt
-            W[j, 0] = x0
-            W[j, 1] = x1
-            W[j, 2] = x2
-            RR[j] = R
-            P[j] = ps
-            PD[j] = pd
-            j += 1
-    return T[:j], W[:j], RR[:j], P[:j], PD[:j], 0, t0 + n_steps * dt
 
 
 @numba.njit(cache=True)

@@ -14,6 +14,7 @@ import numpy as np
 
 from mfmlab.frames import euler_zyx_jit
 from mfmlab.gyro import dynamics as dyn
+from mfmlab.gyro.integrator import integrate
 from mfmlab.gyro.run import SimulationDiverged, diverged_message
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -79,7 +80,7 @@ class BargeStepper:
         h = duration / n
         lp = np.array([phi, phi_dot, self._t])
         P = self._P
-        T, W, RR, Ph, PD, status, t_fail = dyn.integrate(
+        T, W, RR, Ph, PD, status, t_fail = integrate(
             self._w, self._R, phi, phi_dot, self._t, h, n, n, dyn.LAW_RAMP, lp, P["J0"], P["gp"],
             P["hp"], P["waves"], 0, self.max_rate)
         if status:
