@@ -150,24 +150,23 @@ def test_energy_and_angular_momentum_are_conserved_over_60_s(barge_offset, locke
     locked (workless constraint) or free: K + U and the angular momentum about the system CG drift
     < 1e-8 relative over 60 s. Integrator: scipy DOP853, rtol = atol = 1e-12 (the rotation matrix is
     integrated as 9 states; its orthonormality error stays < 1e-9)."""
+    from mfmlab.multibody.checks import conservation_run
+
     eom = barge_offset
     q0, u0 = eom.make_state(R=Rotation.from_rotvec([0.1, -0.2, 0.3]).as_matrix(), angles=(0.3, -0.2, 0.0, 0.0),
                             xdot=(0.1, 0.0, 0.2), omega=(0.05, -0.02, 0.03),
                             rates=(0.0, 0.0, 110.0, -110.0) if locked else (0.2, -0.1, 110.0, -110.0))
-    y0 = np.concatenate([q0, u0])
-    k = q0.size
-    sol = solve_ivp(lambda t, y: eom.derivative(t, y, locked=locked), (0.0, 60.0), y0, method="DOP853",
-                    rtol=1e-12, atol=1e-12, t_eval=np.linspace(0, 60, 7))
-    assert sol.success, sol.message
-    E = [eom.kinetic_energy(y[:k], y[k:]) + eom.potential_energy(y[:k]) for y in sol.y.T]
-    H = [eom.angular_momentum(y[:k], y[k:]) for y in sol.y.T]
+    run = conservation_run(eom, q0, u0, t_end=60.0, n_out=7, locked=locked)
     K0 = eom.kinetic_energy(q0, u0)
-    assert max(abs(e - E[0]) for e in E) < 1e-8 * K0
-    assert max(np.linalg.norm(h - H[0]) for h in H) < 1e-8 * np.linalg.norm(H[0])
+    H = run[["H1", "H2", "H3"]].to_numpy()
+    assert run.index[-1] == 60.0
+    assert np.abs(run["energy_J"] - run["energy_J"].iloc[0]).max() < 1e-8 * K0
+    assert np.linalg.norm(H - H[0], axis=1).max() < 1e-8 * np.linalg.norm(H[0])
+    assert run["orthonormality"].max() < 1e-9
     if locked:
-        assert np.allclose(sol.y[12:14, -1], [0.3, -0.2], atol=1e-12)
-    R_end = sol.y[3:12, -1].reshape(3, 3)
-    assert np.abs(R_end.T @ R_end - np.eye(3)).max() < 1e-9
+        assert np.abs(run[["angle_gimbal2", "angle_gimbal4"]].to_numpy() - [0.3, -0.2]).max() < 1e-12
+    else:
+        assert np.ptp(run["angle_gimbal2"]) > 1e-3  # the free gimbals do move
 
 
 def test_reduction_of_rows_4_to_6_gives_corrected_eqs_100_to_102():
