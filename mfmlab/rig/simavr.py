@@ -18,6 +18,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
@@ -126,9 +127,19 @@ class SimavrHarness:
             if not line:
                 break
             if line.startswith("PTY "):
+                # keep draining simavr's own messages so a full pipe never blocks the simulation
+                threading.Thread(target=self._drain, args=(self.proc.stdout,), daemon=True).start()
                 return line.split()[1]
         self.stop()
         raise RuntimeError(f"mfmrig-sim did not report its pty within {timeout} s")
+
+    @staticmethod
+    def _drain(stream) -> None:
+        try:
+            for _ in stream:
+                pass
+        except (OSError, ValueError):
+            pass
 
     # --- bench side channel (the same names as RigEmulator) --------------------------------
     def set_rpm(self, rpm: float) -> None:
@@ -183,9 +194,8 @@ class SimavrHarness:
                 except subprocess.TimeoutExpired:
                     self.proc.kill()
                     self.proc.wait()
-        for f in (self.proc.stdin, self.proc.stdout):
-            if f:
-                f.close()
+        if self.proc.stdin:
+            self.proc.stdin.close()
 
     def close(self) -> None:
         self.stop()

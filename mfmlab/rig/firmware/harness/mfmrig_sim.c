@@ -163,7 +163,7 @@ static void read_control(void)
 {
     static char buf[256];
     static size_t n;
-    for (;;) {
+    for (int tries = 0; tries < 4; tries++) {              /* bounded: never starve the simulation */
         ssize_t r = read(0, buf + n, sizeof buf - 1 - n);
         if (r == 0) { quit = 1; return; }
         if (r < 0) return;
