@@ -18,8 +18,9 @@ Modelling assumptions (each with its source):
   period from ``mfmlab.hydro.hydrostatics`` eq 81).
 * **Damping.** Table 3's "coefficient of dampening" (−0.724 for test 16) is read as the exponent b
   of the fitted decay curve φ(t) = a e^{bt} cos(ω_d t + c) in 1/s at model scale (the sign and the
-  size fit that reading: ζ = −b/ω_n ≈ 0.097, a typical barge roll damping ratio). We therefore
-  use an equivalent *linear* damping ratio ζ = −b/(2π f_n) = 0.097 at every scale (ζ is
+  size fit that reading: ζ = −b/ω_n ≈ 0.097, a typical barge roll damping ratio; the same reading as
+  ``mfmlab.hydro.decay.interpret_table3``). We therefore use an equivalent *linear* damping ratio
+  ζ = −b/√(ω_d² + b²) = 0.097, ω_d = 2π/0.845 s, at every scale (ζ is
   Froude-invariant) and B1 = 2 ζ ω_n I_tot; the quadratic coefficient B2 (N·m·s²/rad²) defaults
   to 0 because one exponential fit cannot separate it. Pitch gets the same ζ; yaw none.
 * **Waves.** Long-wave (wave-slope) Froude–Krylov roll moment for a barge much shorter than the
@@ -45,8 +46,9 @@ RHO_FULL = 1025.0  # kg/m^3 (docs/conventions.md)
 RHO_MODEL = 1000.0  # kg/m^3
 _T16_MODEL = 0.845  # s, Table 3 test 16 natural roll period, LC0 model scale
 _B16 = -0.724  # 1/s (our reading), Table 3 test 16 "coefficient of dampening"
-_F16 = 1.183  # Hz, Table 3 test 16 natural frequency
-DECAY_DAMPING_RATIO = -_B16 / (2.0 * math.pi * _F16)  # ζ ≈ 0.0974, Table 3 test 16 (our reading)
+_WD16 = 2.0 * math.pi / _T16_MODEL  # rad/s, damped frequency of the fitted cosine (Table 3 test 16)
+# ζ = −σ/ω_n, ω_n = √(ω_d² + σ²): ≈ 0.0969, Table 3 test 16 read as σ = −0.724 1/s (as mfmlab.hydro.decay)
+DECAY_DAMPING_RATIO = -_B16 / math.hypot(_WD16, _B16)
 
 
 def _pos(name: str, v: float) -> float:

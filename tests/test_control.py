@@ -94,3 +94,12 @@ def test_irregular_sea_is_the_hydro_waves_record_with_the_right_hs():
     np.testing.assert_allclose(sk.wave_elevation(t), want, atol=1e-12)
     amp, _, _ = sea.components()
     assert abs(4 * math.sqrt(np.sum(amp**2) / 2) / 0.089 - 1) < 0.02
+
+
+def test_damping_ratio_reading_agrees_with_the_decay_module():
+    """The floating model's default ζ (Table 3 test 16, σ = −0.724 1/s) equals mfmlab.hydro.decay's reading
+    of the same table (interpret_table3), to 1e-12."""
+    decay = pytest.importorskip("mfmlab.hydro.decay")
+    from mfmlab.seakeeping import DECAY_DAMPING_RATIO
+
+    assert DECAY_DAMPING_RATIO == pytest.approx(decay.interpret_table3().loc[16, "damping_ratio"], abs=1e-12)
