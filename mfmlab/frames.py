@@ -22,6 +22,7 @@ import math
 
 import numba
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
     "ROTATION_TOL",
@@ -54,7 +55,7 @@ def _mat(M, shape: tuple[int, int], name: str) -> np.ndarray:
     return a
 
 
-def skew(w) -> np.ndarray:
+def skew(w: ArrayLike) -> np.ndarray:
     """Skew-symmetric matrix ŵ of a 3-vector, ŵ a = w × a (the "hat" of eqs 15–16).
 
     Parameters
@@ -72,7 +73,7 @@ def skew(w) -> np.ndarray:
                      [-w[1], w[0], 0.0]])  # ŵ (eq 15)
 
 
-def unskew(S) -> np.ndarray:
+def unskew(S: ArrayLike) -> np.ndarray:
     """The 3-vector w of a skew-symmetric matrix S = ŵ (the inverse of :func:`skew`, eq 17).
 
     Parameters
@@ -108,7 +109,7 @@ def rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # eq 36
 
 
-def check_rotation(R, name: str = "R", *, tol: float = ROTATION_TOL) -> np.ndarray:
+def check_rotation(R: ArrayLike, name: str = "R", *, tol: float = ROTATION_TOL) -> np.ndarray:
     """Return ``R`` as a float array if it is a rotation matrix, else raise ``ValueError`` naming it.
 
     A rotation matrix (a member of SO(3), eq 3) satisfies RᵀR = I and det R = +1.
@@ -135,7 +136,7 @@ def check_rotation(R, name: str = "R", *, tol: float = ROTATION_TOL) -> np.ndarr
     return R
 
 
-def frame(R, x) -> np.ndarray:
+def frame(R: ArrayLike, x: ArrayLike) -> np.ndarray:
     """Frame connection matrix E = [[R, x], [0ᵀ, 1]] (eq 6).
 
     Parameters
@@ -166,7 +167,7 @@ def _check_frame(E, name: str) -> np.ndarray:
     return E
 
 
-def inverse(E) -> np.ndarray:
+def inverse(E: ArrayLike) -> np.ndarray:
     """Closed-form inverse of a frame connection matrix: E⁻¹ = [[Rᵀ, −Rᵀx], [0ᵀ, 1]] (eq 10).
 
     Parameters
@@ -182,7 +183,7 @@ def inverse(E) -> np.ndarray:
     return Ei
 
 
-def omega(E, E_dot) -> np.ndarray:
+def omega(E: ArrayLike, E_dot: ArrayLike) -> np.ndarray:
     """Body-frame velocity matrix Ω = E⁻¹Ė (eq 13) = [[ω̂, Rᵀẋ], [0ᵀ, 0]] (eq 14).
 
     Parameters
@@ -203,7 +204,7 @@ def omega(E, E_dot) -> np.ndarray:
     return inverse(E) @ Ed  # Ω = E⁻¹Ė (eq 13)
 
 
-def exp_so3(w) -> np.ndarray:
+def exp_so3(w: np.ndarray) -> np.ndarray:
     """Rotation matrix exp(ŵ) by Rodrigues' formula (the corrected eq 105).
 
     exp(ŵ) = I + (sin θ/θ) ŵ + ((1 − cos θ)/θ²) ŵ², θ = |w|; Taylor series for θ < 1e-3 rad. The
@@ -246,7 +247,7 @@ def exp_so3(w) -> np.ndarray:
 
 
 def _make_rotation_update(exp):
-    def rotation_update(R, w, dt):
+    def rotation_update(R: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
         """Advance an attitude over one step: R(t+Δt) = R(t)·exp(Δt ŵ) (eq 104, exp by corrected eq 105).
 
         Parameters
@@ -272,7 +273,7 @@ def _make_rotation_update(exp):
     return rotation_update
 
 
-def _euler_zyx_kernel(R):
+def _euler_zyx_kernel(R: np.ndarray) -> tuple[float, float, float]:
     sp = -R[2, 0]
     cp = math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0])
     pitch = math.atan2(sp, cp)  # R20 = −sin(pitch)
@@ -285,7 +286,7 @@ def _euler_zyx_kernel(R):
     return roll, pitch, yaw
 
 
-def euler_zyx(R) -> tuple[float, float, float]:
+def euler_zyx(R: ArrayLike) -> tuple[float, float, float]:
     """ZYX Tait–Bryan angles (roll, pitch, yaw) in rad of R = Rz(yaw)·Ry(pitch)·Rx(roll).
 
     Roll and yaw are in (−π, π], pitch in [−π/2, π/2]. At gimbal lock (|pitch| = π/2) only the
@@ -306,7 +307,7 @@ def from_euler_zyx(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
 
 
-def log_so3(R) -> np.ndarray:
+def log_so3(R: ArrayLike) -> np.ndarray:
     """Rotation vector w (rad, |w| ≤ π) with exp_so3(w) = R: the inverse of :func:`exp_so3`.
 
     The angle is taken as atan2(sin θ, cos θ) (accurate at every angle); near θ = π the axis comes from
@@ -347,7 +348,7 @@ def _se3_V(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + b * W + c * (W @ W)  # V = I + ((1−cosθ)/θ²)ŵ + ((θ−sinθ)/θ³)ŵ²
 
 
-def exp_se3(xi) -> np.ndarray:
+def exp_se3(xi: ArrayLike) -> np.ndarray:
     """Frame connection matrix exp(ξ̂) ∈ SE(3) of a twist ξ = (v, w) (translation first).
 
     exp(ξ̂) = [[exp(ŵ), V v], [0ᵀ, 1]], V = I + ((1 − cos θ)/θ²) ŵ + ((θ − sin θ)/θ³) ŵ².
@@ -367,7 +368,7 @@ def exp_se3(xi) -> np.ndarray:
     return E
 
 
-def log_se3(E) -> np.ndarray:
+def log_se3(E: ArrayLike) -> np.ndarray:
     """Twist ξ = (v, w) with exp_se3(ξ) = E (|w| ≤ π): the inverse of :func:`exp_se3`.
 
     Parameters

@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mfmlab.frames import check_rotation, exp_so3, rot_x, rot_y, rot_z
 from mfmlab.multibody.codegen import load_module
@@ -91,14 +92,15 @@ class CompiledEOM:
         return _vec(u, self.n, "u")
 
     # -- eq 80 ------------------------------------------------------------------------------------------
-    def mass_matrix(self, q, u=None) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike, u: ArrayLike | None = None) -> np.ndarray:
         """M* = BᵀMB (eq 93), shape (n, n), SI units (kg, kg·m, kg·m²).
 
         ``u`` is accepted for a uniform ``(q, u)`` signature and ignored: M* depends on q only.
         """
         return self.module.mass_matrix(self._q(q), self.params)
 
-    def rhs_terms(self, q, u, *, tau=None, force=None, moment=None) -> np.ndarray:
+    def rhs_terms(self, q: ArrayLike, u: ArrayLike, *, tau: ArrayLike | None = None, force: ArrayLike | None = None,
+                  moment: ArrayLike | None = None) -> np.ndarray:
         """N*u − F* (eqs 94–95), shape (n,), so that eq 80 is M* u̇ + rhs_terms = 0.
 
         Parameters
@@ -114,11 +116,12 @@ class CompiledEOM:
         return self.module.bias(self._q(q), self._u(u), _vec(force, 3, "force"), _vec(moment, 3, "moment"),
                                 _vec(tau, len(self.joints), "tau"), self.params)
 
-    def b_matrix(self, q) -> np.ndarray:
+    def b_matrix(self, q: ArrayLike) -> np.ndarray:
         """B (eq 51), shape (6·n_bodies, n): generalized velocities X̊ = B u (eq 52)."""
         return self.module.b_matrix(self._q(q), self.params)
 
-    def accelerations(self, q, u, *, tau=None, force=None, moment=None, locked=()) -> np.ndarray:
+    def accelerations(self, q: ArrayLike, u: ArrayLike, *, tau: ArrayLike | None = None, force: ArrayLike | None = None,
+                      moment: ArrayLike | None = None, locked: tuple[str, ...] = ()) -> np.ndarray:
         """u̇ from eq 80; joints named in ``locked`` are held (their rate derivative is 0, the needed
         torque is a workless constraint)."""
         bad = set(locked) - set(self.joints)
@@ -131,7 +134,7 @@ class CompiledEOM:
         udot[free] = np.linalg.solve(Ms[np.ix_(free, free)], -rhs[free])  # M* u̇ = −(N*u − F*) (eq 80)
         return udot
 
-    def qdot(self, q, u) -> np.ndarray:
+    def qdot(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
         """q̇: ẋ, Ṙ = R ω̂ (eq 103), joint rates."""
         q, u = self._q(q), self._u(u)
         R = q[3:12].reshape(3, 3)
@@ -187,7 +190,7 @@ class CompiledEOM:
                 "joint_torque": tau[:nj]}
 
     # -- kinematics and invariants --------------------------------------------------------------------
-    def poses(self, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def poses(self, q: ArrayLike) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Forward kinematics {body: (R, x)} (eqs 5, 8, 24), computed numerically from the tree."""
         q = self._q(q)
         th = dict(zip(self.joints, q[12:]))
@@ -207,22 +210,22 @@ class CompiledEOM:
             visit(b)
         return out
 
-    def body_velocities(self, q, u) -> np.ndarray:
+    def body_velocities(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
         """(n_bodies, 6): ẋ_C (m/s, inertial) and ω (rad/s, body axes) of each body, X̊ = B u (eq 51)."""
         return (self.b_matrix(q) @ self._u(u)).reshape(-1, 6)
 
-    def kinetic_energy(self, q, u) -> float:
+    def kinetic_energy(self, q: ArrayLike, u: ArrayLike) -> float:
         """K = ½ X̊ᵀ M X̊ (eq 57), J."""
         V = self.body_velocities(q, u)
         return float(sum(0.5 * b.mass * v[:3] @ v[:3] + 0.5 * v[3:] @ b.inertia @ v[3:]
                          for b, v in zip(self._bodies, V)))
 
-    def potential_energy(self, q) -> float:
+    def potential_energy(self, q: ArrayLike) -> float:
         """U = Σ m g x3 (eq 60), J."""
         P = self.poses(q)
         return float(sum(b.mass * self.tree.g * P[b.name][1][2] for b in self._bodies))
 
-    def angular_momentum(self, q, u) -> np.ndarray:
+    def angular_momentum(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
         """Total angular momentum about the system CG, inertial components, kg·m²/s (eqs 55–56)."""
         P = self.poses(q)
         V = self.body_velocities(q, u)
