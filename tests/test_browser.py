@@ -246,6 +246,21 @@ def test_probe_breakage_is_detected(lab):
     lab.save_and_close()
 
 
+def test_probe_kernel_death_is_detected(lab):
+    """A kernel that dies during Run All stops the wait at once with JupyterLab's dialog text, not a time-out."""
+    from browser.lab import KernelTrouble
+
+    lab.open(lab.probe_paths["dying"])
+    t0 = time.perf_counter()
+    with pytest.raises(KernelTrouble, match=r"Kernel Restarting.*appears to have died|is (dead|autorestarting)"):
+        lab.run_all(timeout=RUN_ALL_TIMEOUT)
+    print(f"kernel death reported after {time.perf_counter() - t0:.1f} s")
+    lab.shot("probe-dying")
+    lab.page.locator(".jp-Dialog button").first.click()  # dismiss "Kernel Restarting"
+    lab.wait_for(lambda s: s and s["status"] == "idle", 60.0, "the restarted kernel")  # let its requests settle
+    lab.save_and_close()
+
+
 # -- the widget notebooks ------------------------------------------------------------------------------------------
 def _check_widget_notebook(lab, nb: Path, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> list[str]:
     """Run ``nb``, then move each slider and prove its figure redraws; return the sliders moved."""

@@ -57,6 +57,7 @@ _JS_STATE = _JS_NB + """
     unrun: cells.filter(c => c.model.executionCount === null).length,
     errors: cells.filter(c => c.model.outputs.toJSON().some(o => o.output_type === 'error')).length,
     code: cells.length,
+    dialog: (document.querySelector('.jp-Dialog') || {}).innerText || null,
   };
 """
 
@@ -87,6 +88,10 @@ _JS_IMG_BYTES = """async (img) => {
   let s = ''; for (let i = 0; i < b.length; i += 8192) s += String.fromCharCode(...b.subarray(i, i + 8192));
   return btoa(s);
 }"""
+
+
+class KernelTrouble(RuntimeError):
+    """The kernel died or JupyterLab opened a dialog (kernel restarting, kernel selection) during a wait."""
 
 
 @dataclass
@@ -171,6 +176,11 @@ class LabPage:
         state = None
         while time.monotonic() < deadline:
             state = self.state()
+            if state and state["dialog"]:  # "Kernel Restarting" (it died), "Select Kernel", ...: fail now
+                raise KernelTrouble(f"JupyterLab shows a dialog while waiting for {what}: "
+                                    f"{' '.join(state['dialog'].split())[:300]}")
+            if state and state["status"] in ("dead", "autorestarting"):
+                raise KernelTrouble(f"the kernel of {state['path']} is {state['status']} while waiting for {what}")
             run = run + 1 if ok(state) else 0
             if run > settle:
                 return state

@@ -5,6 +5,7 @@
               Its second cell shows a 3D ``FuncAnimation.to_jshtml()`` of 8 frames (180 x 180 px: 3 x 3 in at 60 dpi).
 ``broken``    a widget whose front-end module does not exist, a widget view without a model, then a cell that
               raises: every detector must fire.
+``dying``     a cell that ends the kernel process: the wait must stop with the "kernel died" dialog.
 """
 from __future__ import annotations
 
@@ -97,9 +98,12 @@ display({"application/vnd.jupyter.widget-view+json": {"model_id": "0" * 32, "ver
 
 BROKEN_CELL = 'raise ValueError("probe: this cell fails on purpose")\n'
 
+DYING = 'import os\nos._exit(1)  # the kernel process ends: JupyterLab says it died and restarts it\n'
+
 PROBES: dict[str, list[str]] = {
     "widget": [WIDGET, ANIMATION],
     "broken": [BROKEN_WIDGET, ORPHAN_VIEW, BROKEN_CELL],
+    "dying": [DYING],
 }
 
 
