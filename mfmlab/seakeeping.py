@@ -15,7 +15,8 @@ Modelling assumptions (each with its source):
 * **Added inertia in roll** A44 = Δ g GM_T (T_n/2π)² − I44 (eq 81 solved for the virtual inertia):
   chosen so that the model's natural roll period equals the measured one (Table 3 test 16,
   0.845 s model; Table 4, 4.391 s full; Table 3/4 are LC0 only, other loading conditions take the
-  period from ``mfmlab.hydro.hydrostatics`` eq 81).
+  period from ``mfmlab.hydro.hydrostatics`` eq 81). The dry I44 is the hydrostatics' effective
+  inertia minus the LC0 added inertia over the dry box shell (``hydrostatics.shell_radii``).
 * **Damping.** Table 3's "coefficient of dampening" (−0.724 for test 16) is read as the exponent b
   of the fitted decay curve φ(t) = a e^{bt} cos(ω_d t + c) in 1/s at model scale (the sign and the
   size fit that reading: ζ = −b/ω_n ≈ 0.097, a typical barge roll damping ratio; the same reading as
@@ -226,22 +227,31 @@ class Seakeeping:
 
     @classmethod
     def _from_hydrostatics(cls, Barge, lc, scale, waves, zeta, b2) -> "Seakeeping":
+        from mfmlab.hydro.hydrostatics import shell_radii
+
         b = Barge.from_loading_condition(lc, scale=scale)
+        lc0 = Barge.from_loading_condition("LC0", scale=scale)
         disp = float(b.displacement)
         gm_t = float(b.GM)
-        I44 = float(b.roll_inertia)  # effective Δk² (includes the roll added inertia, eq 81)
         T = float(b.natural_roll_period)
         L = float(b.length)
+        kxx, kyy = shell_radii(length=L, beam=float(b.beam), depth=float(b.depth))  # m, dry LC0 hull
+        # Barge.roll_inertia is the *effective* Δk² of eq 81 (added inertia included); the LC0 added
+        # inertia is that minus the dry shell's, carried unchanged to LC1/LC2 (as hydrostatics does)
+        a44 = max(0.0, float(lc0.roll_inertia) - float(lc0.displacement) * kxx**2)
+        I44 = float(b.roll_inertia) - a44  # dry roll inertia; Seakeeping.added_roll_inertia gives a44 back
         bm_l = float(b.beam) * L**3 / 12.0 / float(b.volume)  # BM_L = I_L/∇, box waterplane B L³/12
         gm_l = float(b.KB) + bm_l - float(b.KG)  # GM_L = KB + BM_L − KG (eq 82, longitudinal)
-        I55 = disp * (0.25 * L) ** 2  # assumed k_yy = 0.25 L (common practice)
-        I66 = disp * (0.26 * L) ** 2  # assumed k_zz = 0.26 L
+        I55 = disp * kyy**2  # assumed: the shell's pitch radius for every loading condition
+        I66 = I55  # assumed: yaw ≈ pitch for a long, flat hull
         src = {"hydrostatics": f"mfmlab.hydro.hydrostatics.Barge.from_loading_condition({lc!r}, scale={scale!r})",
-               "roll_inertia": "Barge.roll_inertia: effective Δk² from eq 81, added inertia included (A44 = 0 here)",
+               "roll_inertia": "dry: Barge.roll_inertia (effective, eq 81) minus the LC0 added inertia "
+                               "Δ0(k_eff² − k_shell²), k_shell from hydrostatics.shell_radii",
                "natural_period": "Barge.natural_roll_period (Table 4 test 16 for LC0)",
                "gm_l": "box: KB + B L³/(12∇) − KG (eq 82 longitudinal)",
-               "pitch_inertia": "assumed k_yy = 0.25 L", "yaw_inertia": "assumed k_zz = 0.26 L",
-               "damping_ratio": "Table 3 test 16, b = −0.724 1/s read as the decay exponent"}
+               "pitch_inertia": "assumed: Δ k_yy², k_yy of the uniform box shell (hydrostatics.shell_radii)",
+               "yaw_inertia": "assumed equal to the pitch inertia",
+               "damping_ratio": "Table 3 test 16, σ = −0.724 1/s read as the decay exponent"}
         return cls(disp, gm_t, gm_l, I44, I55, I66, T, zeta, b2, waves, lc, scale, src, float(b.beam))
 
     def summary(self) -> "pd.DataFrame":
@@ -252,7 +262,9 @@ class Seakeeping:
         rows = [("displacement", self.displacement, "kg", s.get("displacement", s.get("hydrostatics", ""))),
                 ("GM_T", self.gm_t, "m", s.get("gm_t", "hydrostatics (eq 82)")),
                 ("GM_L", self.gm_l, "m", s.get("gm_l", "")),
-                ("roll inertia I44", self.roll_inertia, "kg·m²", s.get("roll_inertia", s.get("inertia", ""))),
+                ("roll inertia I44 (dry)", self.roll_inertia, "kg·m²", s.get("roll_inertia", s.get("inertia", ""))),
+                ("roll added inertia A44", self.added_roll_inertia(self.roll_inertia), "kg·m²",
+                 "Δ g GM_T (T/2π)² − I44 (eq 81)"),
                 ("natural roll period", self.natural_period, "s", s.get("natural_period", "")),
                 ("roll stiffness Δ g GM_T", self.roll_stiffness, "N·m/rad", "eq 81"),
                 ("damping ratio ζ", self.damping_ratio, "-", "Table 3 test 16, b = −0.724 1/s as decay exponent"),
