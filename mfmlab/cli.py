@@ -1,39 +1,46 @@
 """The ``mfmlab`` command line: ``mfmlab simulate | decay | stats | rao | log | rig | assign | grade``.
 
 Each area of the package owns its sub-commands in its own module, which exposes
-``register(subparsers)``; this file only collects them. A module listed here that does not
-exist yet is skipped, but an existing module that fails to import raises (never hidden).
+``register(subparsers)``; this file only collects them. Only the module that owns the
+requested sub-command is imported (numba, sympy and friends are slow to import), except for
+``mfmlab --help``, which imports them all. A module that fails to import raises (never hidden).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 from collections.abc import Sequence
 
-#: Modules that contribute sub-commands, in the order they appear in ``mfmlab --help``.
-COMMAND_MODULES: tuple[str, ...] = (
-    "mfmlab.commands.simulate",   # mfmlab simulate
-    "mfmlab.commands.tank",       # mfmlab decay | stats | rao
-    "mfmlab.logbook.cli",         # mfmlab log ...
-    "mfmlab.rig.cli",             # mfmlab rig ...
-    "mfmlab.grading.cli",         # mfmlab assign | grade
-)
+#: Sub-command name -> the module that registers it, in the order of ``mfmlab --help``.
+COMMANDS: dict[str, str] = {
+    "simulate": "mfmlab.commands.simulate",
+    "decay": "mfmlab.commands.tank",
+    "stats": "mfmlab.commands.tank",
+    "rao": "mfmlab.commands.tank",
+    "log": "mfmlab.logbook.cli",
+    "rig": "mfmlab.rig.cli",
+    "assign": "mfmlab.grading.cli",
+    "grade": "mfmlab.grading.cli",
+}
+COMMAND_MODULES: tuple[str, ...] = tuple(dict.fromkeys(COMMANDS.values()))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser, with every available sub-command registered."""
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with ``argv`` naming a sub-command, only its module is imported."""
     parser = argparse.ArgumentParser(prog="mfmlab", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        if importlib.util.find_spec(name.rsplit(".", 1)[0]) is None:
-            continue
-        if importlib.util.find_spec(name) is None:
-            continue
+    wanted = _requested_module(argv)
+    for name in COMMAND_MODULES if wanted is None else (wanted,):
         importlib.import_module(name).register(sub)
     return parser
+
+
+def _requested_module(argv: Sequence[str] | None) -> str | None:
+    args = list(sys.argv[1:] if argv is None else argv)
+    first = next((a for a in args if not a.startswith("-")), None)
+    return COMMANDS.get(first) if first is not None else None
 
 
 def _version() -> str:
@@ -44,7 +51,7 @@ def _version() -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mfmlab`` console script; returns the process exit code."""
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
