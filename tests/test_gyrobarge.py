@@ -347,3 +347,27 @@ def test_stepper_bad_input_and_rotor_speed_change():
     st2.advance(0.1, 0.0, 1.0)
     assert st2.roll_rate == pytest.approx(2 * w_a, rel=1e-9)
     assert w_a == pytest.approx(float(THESIS.roll_rate_from_rest(0.1)), rel=1e-9)
+
+
+def test_full_model_matches_an_independent_kane_derivation():
+    """The full floating model (righting moment, damping, added inertia, gyro offsets, wave moment) against
+    Kane's method with ZYX angles (mfmlab.gyro.reference, sympy.physics.mechanics) at 10 random states and
+    times: ω̇ equal to 1e-9 relative."""
+    from mfmlab.frames import from_euler_zyx
+    from mfmlab.gyro.reference import kane_omega_dot, kane_system
+
+    law = control.Sinusoid(amplitude=0.3, period=1.0)
+    barge = GyroBarge.floating("LC0", "model", waves=RegularWaves(amplitude=0.004, period=0.9), law=law,
+                               rotor_speed=5000.0, quadratic_damping=0.3)
+    sysd = kane_system(barge, law)
+    P = barge.pack("full")
+    kind, lp = law.packed()
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        t = float(rng.uniform(0, 5))
+        ang = rng.uniform(-0.6, 0.6, 3)
+        w = rng.normal(scale=0.5, size=3)
+        R = np.ascontiguousarray(from_euler_zyx(*ang))
+        got = dyn.rhs(t, w, R, 0.0, 0.0, kind, lp, P["J0"], P["gp"], P["hp"], P["waves"])[0]
+        want = kane_omega_dot(sysd, t, ang, w, sysd["gimbal"](t))
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
