@@ -170,3 +170,25 @@ def test_firmware_build_is_reproducible(tmp_path):
     assert digests[0] == digests[1] and hashes[0] == hashes[1]
     if (simavr.BUILD_DIR / "BUILD_HASH").exists():
         assert hashes[0] == (simavr.BUILD_DIR / "BUILD_HASH").read_text()
+
+
+def test_replay_on_barge_conserves_roll_momentum_and_integrates_the_moment():
+    """replay_on_barge on the reduced barge (no righting moment) with a program-1 recording:
+    w1_end = -2 h (sin phi_end - sin phi_start) / J11 within 1 % (momentum conservation), and the
+    time integral of the reported moment equals J11 * w1_end within 2 %."""
+    from mfmlab.gyrobarge import GyroBarge
+    from mfmlab.rig.loop import replay_on_barge
+
+    with Rig.open("mfmrig://?barge=none") as rig:
+        rig.run(1)
+        d = rig.record(1.8, 0.02)
+    g = GyroBarge.from_thesis()
+    resp = replay_on_barge(d, barge=g)
+    h, J = g.rotor_inertia[1] * g.rotor_speed, g.barge_inertia[0, 0]
+    phi0 = programs.GEAR_RATIO * d.servo_angle.iloc[0]
+    want = -2 * h * (np.sin(resp.phi.iloc[-1]) - np.sin(phi0)) / J
+    assert resp.roll_rate.iloc[-1] == pytest.approx(want, rel=0.01)
+    impulse = float(np.sum(resp.moment.to_numpy() * np.diff(d.index.to_numpy())))
+    assert impulse == pytest.approx(J * resp.roll_rate.iloc[-1], rel=0.02)
+    with pytest.raises(ValueError, match="servo angle"):
+        replay_on_barge(d.drop(columns="servo_angle"))

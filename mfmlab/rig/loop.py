@@ -21,7 +21,7 @@ from mfmlab import control
 from mfmlab.rig import programs
 from mfmlab.rig.client import Rig
 
-__all__ = ["RollSensor", "run_roll_feedback"]
+__all__ = ["RollSensor", "run_roll_feedback", "replay_on_barge"]
 
 
 class RollSensor:
@@ -110,3 +110,35 @@ def run_roll_feedback(rig: Rig, *, gain: float, duration_s: float, period_s: flo
     data = pd.DataFrame(rows).set_index("t")
     data["roll_deg"] = np.degrees(data["roll"])
     return data
+
+
+def replay_on_barge(data: pd.DataFrame, *, barge=None, column: str = "servo_angle") -> pd.DataFrame:
+    """Drive a simulated barge with a recorded servo angle (``Rig.record`` output) and return its response.
+
+    Between samples the gimbal ramps linearly, phi = GEAR_RATIO * servo angle.  Returns a DataFrame
+    indexed by ``t`` (s) with ``phi`` (rad), ``phi_dot`` (rad/s), ``moment`` (N m, the gyros' roll
+    moment -2 h cos(phi) phi_dot), ``roll_deg`` and ``roll_rate`` (rad/s).
+
+    Parameters
+    ----------
+    data : DataFrame indexed by t (s) with the servo angle (rad) in ``column``
+    barge : GyroBarge, optional (default ``GyroBarge.floating("LC0")``, calm water)
+    """
+    from mfmlab.gyrobarge import GyroBarge
+
+    if column not in data.columns or len(data) < 2:
+        raise ValueError(f"data: need at least two rows and a column {column!r} (servo angle, rad)")
+    barge = barge if barge is not None else GyroBarge.floating("LC0")
+    st = barge.stepper(dt=2e-3)
+    t = data.index.to_numpy(float)
+    phi = programs.GEAR_RATIO * data[column].to_numpy(float)
+    rows = []
+    for k in range(len(t) - 1):
+        dt = t[k + 1] - t[k]
+        rate = (phi[k + 1] - phi[k]) / dt
+        st.advance(dt, phi[k], rate)
+        m = programs.gyroscopic_roll_moment(phi[k] / programs.GEAR_RATIO, rate / programs.GEAR_RATIO,
+                                            rotor_axial_inertia=barge.rotor_inertia[1], rotor_speed=barge.rotor_speed)
+        rows.append({"t": t[k + 1], "phi": phi[k + 1], "phi_dot": rate, "moment": m,
+                     "roll_deg": np.degrees(st.roll), "roll_rate": st.roll_rate})
+    return pd.DataFrame(rows).set_index("t")

@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from mfmlab.rig import programs
 
-__all__ = ["plot_servo", "plot_rpm", "plot_gyro_moment", "plot_roll_loop"]
+__all__ = ["plot_servo", "plot_rpm", "plot_gyro_moment", "plot_roll_loop", "plot_barge_response"]
 
 
 def plot_servo(data: pd.DataFrame, *, title: str = "Servo angle: commanded vs reported") -> Figure:
@@ -67,4 +67,18 @@ def plot_roll_loop(runs: dict[str, pd.DataFrame], *, title: str = "Roll with and
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(loc="best")
+    return fig
+
+
+def plot_barge_response(response: pd.DataFrame, *, title: str = "Simulated barge driven by the recorded servo angle"
+                        ) -> Figure:
+    """Gyroscopic roll moment (mN m) and barge roll (deg) of a ``replay_on_barge`` DataFrame against t (s)."""
+    fig = Figure(figsize=(7, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    ax1.plot(response.index, response["moment"] * 1e3)
+    ax1.set(ylabel="roll moment [mN m]", title=title)
+    ax2.plot(response.index, response["roll_deg"])
+    ax2.set(xlabel="t [s]", ylabel="roll [deg]")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
     return fig
