@@ -33,7 +33,13 @@ all: firmware harness
 
 firmware: $(BUILD)/mfmrig.elf $(BUILD)/mfmrig.hex $(BUILD)/BUILD_HASH
 
+SIMAVR_HEADER := $(wildcard /usr/include/simavr/sim_avr.h)
+ifneq ($(SIMAVR_HEADER),)
 harness: $(BUILD)/mfmrig-sim
+else
+harness:
+	@echo "harness: libsimavr-dev is not installed (no /usr/include/simavr/sim_avr.h); the simavr tests will skip"
+endif
 
 hash:
 	@echo $(BUILD_HASH)
