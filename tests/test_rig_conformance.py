@@ -297,3 +297,16 @@ def test_emulator_and_firmware_answer_identically():
     emu, fw = session("emulator"), session("simavr")
     diff = [(script[i], a, b) for i, (a, b) in enumerate(zip(emu, fw)) if a != b]
     assert not diff, f"{len(diff)} replies differ, e.g. {diff[:3]}"
+
+
+def test_line_length_boundary(rig):
+    """64 bytes before the line end is the limit: 64 bytes (+ optional CR) are parsed (here: a bad
+    checksum, code 1), 65 bytes are 'line too long' (code 2); the rig then still answers PING."""
+    for line, code in [(b"X" * 64 + b"\n", ErrorCode.CHECKSUM), (b"X" * 64 + b"\r\n", ErrorCode.CHECKSUM),
+                       (b"X" * 65 + b"\n", ErrorCode.TOOLONG), (b"X" * 64 + b"\rY\n", ErrorCode.TOOLONG),
+                       (b"X" * 500 + b"\n", ErrorCode.TOOLONG)]:
+        rig.port.write(line)
+        reply = parse_reply(rig.port.readline())
+        assert (reply.ok, reply.seq, reply.code) == (False, None, code), (line[-4:], reply)
+        assert _expected_code(line[:-1]) == code
+    assert rig.ping()
