@@ -156,7 +156,7 @@ class SimavrHarness:
     def _log_lines(self) -> list[list[str]]:
         text = self.log_path.read_text() if self.log_path.exists() else ""
         text = text[: text.rfind("\n") + 1]   # only complete lines (the harness may be mid-write)
-        lines = [ln.split() for ln in text.splitlines()]
+        lines = [ln.split() for ln in text.splitlines() if ln.strip()]
         for ln in lines:
             if ln[0] == "F":
                 self.frequency = float(ln[1])
