@@ -201,16 +201,31 @@ def gimbal_law(kind, lp, t, phi_s, dphi_s, w1):
 
 
 @numba.njit(cache=True)
-def _moment(t, w0, w1, w2, r20, r21, hp, waves):
-    # righting −Δg(GM_T R₃₂, −GM_L R₃₁, 0) + damping + waves, barge axes, N·m
+def _wave_moment(t, waves):
+    # wave moments Σ A_i cos(ω_i t + ε_i) about e1 and e2, N·m
+    m0 = 0.0
+    m1 = 0.0
+    for i in range(waves.shape[0]):
+        cth = math.cos(waves[i, 2] * t + waves[i, 3])
+        m0 += waves[i, 0] * cth  # wave roll moment
+        m1 += waves[i, 1] * cth
+    return m0, m1
+
+
+@numba.njit(cache=True)
+def _body_moment(w0, w1, w2, r20, r21, hp):
+    # righting −Δg(GM_T R₃₂, −GM_L R₃₁, 0) + damping, barge axes, N·m
     m0 = -hp[0] * r21 - hp[2] * w0 - hp[3] * w0 * abs(w0)  # −ΔgGM_T cosθ sinφ − B1 ω1 − B2 ω1|ω1|
     m1 = hp[1] * r20 - hp[4] * w1  # −ΔgGM_L sinθ − B1θ ω2
     m2 = -hp[5] * w2
-    for i in range(waves.shape[0]):
-        cth = math.cos(waves[i, 2] * t + waves[i, 3])
-        m0 += waves[i, 0] * cth  # wave roll moment Σ A_i cos(ω_i t + ε_i)
-        m1 += waves[i, 1] * cth
     return m0, m1, m2
+
+
+@numba.njit(cache=True)
+def _moment(t, w0, w1, w2, r20, r21, hp, waves):
+    m0, m1, m2 = _body_moment(w0, w1, w2, r20, r21, hp)
+    v0, v1 = _wave_moment(t, waves)
+    return m0 + v0, m1 + v1, m2
 
 
 @numba.njit(cache=True)
@@ -221,15 +236,20 @@ def external_moment(t, w, R, hp, waves):
 
 
 @numba.njit(cache=True)
+def _accel(w0, w1, w2, r20, r21, dphi, ddphi, s, co, v0, v1, J0, gp, hp):
+    """ω̇ for gimbal-2 (sin φ, cos φ, φ̇, φ̈) given, wave moment (v0, v1) given; gyro 2 per gp[6]."""
+    sg = gp[6]  # −1: φ4 = −φ2 and ψ̇5 = −ψ̇3 (mirrored pair); sin(sg φ) = sg sin φ, cos(sg φ) = cos φ
+    m0, m1, m2 = _body_moment(w0, w1, w2, r20, r21, hp)
+    return _wdot(w0, w1, w2, J0, gp[0], gp[1], gp[2], gp[3], gp[4],
+                 (s, sg * s), (co, co), (dphi, sg * dphi), (ddphi, sg * ddphi),
+                 (gp[5], sg * gp[5]), (gp[7], sg * gp[7]), m0 + v0, m1 + v1, m2)
+
+
+@numba.njit(cache=True)
 def _rhs(t, w0, w1, w2, r20, r21, phi_s, dphi_s, kind, lp, J0, gp, hp, waves):
     phi, dphi, ddphi = gimbal_law(kind, lp, t, phi_s, dphi_s, w0)
-    sg = gp[6]  # −1: φ4 = −φ2 and ψ̇5 = −ψ̇3 (mirrored pair)
-    m0, m1, m2 = _moment(t, w0, w1, w2, r20, r21, hp, waves)
-    s = math.sin(phi)
-    co = math.cos(phi)  # sin(sg φ) = sg sin φ, cos(sg φ) = cos φ for sg = ±1
-    a0, a1, a2 = _wdot(w0, w1, w2, J0, gp[0], gp[1], gp[2], gp[3], gp[4],
-                       (s, sg * s), (co, co), (dphi, sg * dphi), (ddphi, sg * ddphi),
-                       (gp[5], sg * gp[5]), (gp[7], sg * gp[7]), m0, m1, m2)
+    v0, v1 = _wave_moment(t, waves)
+    a0, a1, a2 = _accel(w0, w1, w2, r20, r21, dphi, ddphi, math.sin(phi), math.cos(phi), v0, v1, J0, gp, hp)
     return a0, a1, a2, dphi, ddphi
 
 

@@ -15,7 +15,8 @@ import numpy as np
 
 from mfmlab.frames import exp_so3_jit
 from mfmlab.gyro import dynamics as dyn
-from mfmlab.gyro.dynamics import LAW_FEEDBACK, LAW_PIECEWISE, _rhs, gimbal_law
+from mfmlab.gyro.dynamics import LAW_FEEDBACK, LAW_PIECEWISE, _accel, gimbal_law
+from mfmlab.gyro.dynamics import _wave_moment as _wave_moment_at
 
 __all__ = ["integrate", "solve_dop853"]
 
@@ -100,14 +101,23 @@ def _status(w0, w1, w2, phi, dphi, wmax):
 
 
 @numba.njit(cache=True)
+def _law_point(kind, lp, t, ps, pd, w1):
+    phi, dphi, ddphi = gimbal_law(kind, lp, t, ps, pd, w1)
+    return phi, dphi, ddphi, math.sin(phi), math.cos(phi)
+
+
+@numba.njit(cache=True)
 def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp, waves, rot_mode, wmax):
     """Fixed-step RK4 + exp-map integration; returns (t, ω, R, φ, φ̇, status, fail_time).
 
     RK4 on (ω, φ, φ̇) and on the rotation vector θ of the step (RKMK4: θ̇ = dexp⁻¹_{−θ} ω, θ(t_n) = 0),
-    then R_{n+1} = R_n exp(θ̂) (eq 104 generalised; exp by the corrected eq 105, frames.exp_so3_jit).
+    then R_{n+1} = R_n exp(θ̂) (eq 104 generalised; Rodrigues as the corrected eq 105).
     ``rot_mode = 1``: eq 104 as printed, θ = Δt (ω_n + ω_{n+1})/2. Output every ``every`` steps
     (first row = initial state). ``status`` 0 = ok, 1–3 = |ω_i| > wmax or not finite, 4/5 =
     φ/φ̇ not finite; rows after the failure are not returned.
+
+    Open-loop gimbal laws and the wave moments are evaluated once per distinct stage time (t, t + Δt/2,
+    t + Δt), and the end-of-step values are reused as the next step's start where the law is continuous.
     """
     n_out = n_steps // every + 1
     T = np.empty(n_out)
@@ -122,6 +132,7 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
     ps = phi0
     pd = dphi0
     feedback = kind == LAW_FEEDBACK
+    reuse = kind != LAW_PIECEWISE  # continuous open-loop laws: end of one step = start of the next
     if not feedback:
         ps, pd, _ = gimbal_law(kind, lp, t0, ps, pd, x0)
     T[0] = t0
@@ -137,35 +148,49 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
     # a piecewise law's rate switch on a step boundary belongs to the next step: evaluate the last
     # stage just before it (left limit), so steps aligned with the switches stay 4th-order accurate
     eps4 = 1e-9 * dt if kind == LAW_PIECEWISE else 0.0
+    # open-loop gimbal and waves at the first step's start
+    g_p, g_d, g_dd, g_s, g_c = _law_point(kind, lp, t0, ps, pd, x0)
+    v0a, v0b = _wave_moment_at(t0, waves)
     for i in range(n_steps):
         t = t0 + i * dt
         t4 = t + dt - eps4
         b0 = R[2, 0]
         b1 = R[2, 1]
         b2 = R[2, 2]
+        if not feedback and not reuse and i > 0:
+            g_p, g_d, g_dd, g_s, g_c = _law_point(kind, lp, t, ps, pd, x0)
+        vma, vmb = _wave_moment_at(t + h2, waves)
+        vea, veb = _wave_moment_at(t + dt, waves)
         # stage 1 (θ = 0)
-        k1a, k1b, k1c, k1p, k1d = _rhs(t, x0, x1, x2, b0, b1, ps, pd, kind, lp, J0, gp, hp, waves)
+        if feedback:
+            g_p, g_d, g_dd, g_s, g_c = _law_point(kind, lp, t, ps, pd, x0)
+        k1a, k1b, k1c = _accel(x0, x1, x2, b0, b1, g_d, g_dd, g_s, g_c, v0a, v0b, J0, gp, hp)
+        k1p, k1d = g_d, g_dd
         q1a, q1b, q1c = x0, x1, x2
         # stage 2
         ya, yb, yc = x0 + h2 * k1a, x1 + h2 * k1b, x2 + h2 * k1c
         ta, tb, tc = h2 * q1a, h2 * q1b, h2 * q1c
         s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k2a, k2b, k2c, k2p, k2d = _rhs(t + h2, ya, yb, yc, s20, s21, ps + h2 * k1p, pd + h2 * k1d,
-                                       kind, lp, J0, gp, hp, waves)
+        m_p, m_d, m_dd, m_s, m_c = _law_point(kind, lp, t + h2, ps + h2 * k1p, pd + h2 * k1d, ya)
+        k2a, k2b, k2c = _accel(ya, yb, yc, s20, s21, m_d, m_dd, m_s, m_c, vma, vmb, J0, gp, hp)
+        k2p, k2d = m_d, m_dd
         q2a, q2b, q2c = _dexpinv(ta, tb, tc, ya, yb, yc)
         # stage 3
         ya, yb, yc = x0 + h2 * k2a, x1 + h2 * k2b, x2 + h2 * k2c
         ta, tb, tc = h2 * q2a, h2 * q2b, h2 * q2c
         s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k3a, k3b, k3c, k3p, k3d = _rhs(t + h2, ya, yb, yc, s20, s21, ps + h2 * k2p, pd + h2 * k2d,
-                                       kind, lp, J0, gp, hp, waves)
+        if feedback:
+            m_p, m_d, m_dd, m_s, m_c = _law_point(kind, lp, t + h2, ps + h2 * k2p, pd + h2 * k2d, ya)
+        k3a, k3b, k3c = _accel(ya, yb, yc, s20, s21, m_d, m_dd, m_s, m_c, vma, vmb, J0, gp, hp)
+        k3p, k3d = m_d, m_dd
         q3a, q3b, q3c = _dexpinv(ta, tb, tc, ya, yb, yc)
         # stage 4
         ya, yb, yc = x0 + dt * k3a, x1 + dt * k3b, x2 + dt * k3c
         ta, tb, tc = dt * q3a, dt * q3b, dt * q3c
         s20, s21 = _row_times_exp(b0, b1, b2, ta, tb, tc)
-        k4a, k4b, k4c, k4p, k4d = _rhs(t4, ya, yb, yc, s20, s21, ps + dt * k3p, pd + dt * k3d,
-                                       kind, lp, J0, gp, hp, waves)
+        e_p, e_d, e_dd, e_s, e_c = _law_point(kind, lp, t4, ps + dt * k3p, pd + dt * k3d, ya)
+        k4a, k4b, k4c = _accel(ya, yb, yc, s20, s21, e_d, e_dd, e_s, e_c, vea, veb, J0, gp, hp)
+        k4p, k4d = e_d, e_dd
         q4a, q4b, q4c = _dexpinv(ta, tb, tc, ya, yb, yc)
         f = dt / 6.0
         n0 = x0 + f * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)  # RK4 on ω
@@ -184,8 +209,12 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
         if feedback:
             ps += f * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
             pd += f * (k1d + 2.0 * k2d + 2.0 * k3d + k4d)
+        elif reuse:
+            ps, pd = e_p, e_d
+            g_p, g_d, g_dd, g_s, g_c = e_p, e_d, e_dd, e_s, e_c
         else:
             ps, pd, _ = gimbal_law(kind, lp, t + dt, ps, pd, x0)
+        v0a, v0b = vea, veb
         bad = _status(x0, x1, x2, ps, pd, wmax)
         if bad:
             return T[:j], W[:j], RR[:j], P[:j], PD[:j], bad, t + dt
