@@ -37,13 +37,19 @@ def _barge(law) -> GyroBarge:
                               rotor_speed=22000.0, law=law)
 
 
-def _time(fn, repeat: int = 3) -> tuple[float, object]:
-    best, out = float("inf"), None
+def _time(fn, repeat: int = 3) -> tuple[float, float, object]:
+    """Best wall time and best CPU time of this process (s) over ``repeat`` calls, and the last result.
+
+    CPU time (``time.process_time``) is printed beside wall time because the machine may be shared:
+    under contention the wall time includes waiting for a core, the CPU time does not.
+    """
+    best, best_cpu, out = float("inf"), float("inf"), None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, out
 
 
 def lambdify_baseline(sysd, y0, t_eval):
@@ -62,7 +68,8 @@ def lambdify_baseline(sysd, y0, t_eval):
     return solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL)
 
 
-def pydy_baseline(sysd, y0, t_eval):
+def pydy_baseline(sysd):
+    """Generate pydy's ODE function; returns (solve(y0, t_eval), (backend, generation time s))."""
     from pydy.codegen.ode_function_generators import generate_ode_function
     from scipy.integrate import solve_ivp
 
@@ -85,20 +92,25 @@ def pydy_baseline(sysd, y0, t_eval):
     def rhs(tt, y):
         return f(y, tt, gimbal(tt), sysd["values"])
 
-    return solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL), kinds[-1]
+    def solve(y0, t_eval):
+        return solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=ATOL)
+
+    return solve, kinds[-1]
 
 
 def main() -> None:
     print(f"bench_simulate: {T_SIM:g} s simulated, full floating model (LC0 model scale, beam waves)")
     fb = _barge(control.RollRateFeedback(gain=2.0))
     fb.simulate(t_end=1.0, dt=DT)  # JIT warm-up
-    t_fb, run_fb = _time(lambda: fb.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
-    print(f"  mfmlab RK4 + exp map, feedback law, dt = {DT:g} s: {t_fb * 1e3:8.1f} ms  -> {T_SIM / t_fb:8.0f}x real time (target >= 1000x)")
+    t_fb, c_fb, run_fb = _time(lambda: fb.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
+    print(f"  mfmlab RK4 + exp map, feedback law, dt = {DT:g} s: wall {t_fb * 1e3:7.1f} ms -> {T_SIM / t_fb:6.0f}x real time; "
+          f"CPU {c_fb * 1e3:7.1f} ms -> {T_SIM / c_fb:6.0f}x (target >= 1000x)")
 
     law = control.Sinusoid(amplitude=0.3, period=1.0)
     ol = _barge(law)
-    t_ol, run_ol = _time(lambda: ol.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
-    print(f"  mfmlab RK4 + exp map, open loop (eq 108):     {t_ol * 1e3:8.1f} ms  -> {T_SIM / t_ol:8.0f}x real time")
+    t_ol, c_ol, run_ol = _time(lambda: ol.simulate(t_end=T_SIM, dt=DT, out_dt=0.01))
+    print(f"  mfmlab RK4 + exp map, open loop (eq 108):        wall {t_ol * 1e3:7.1f} ms -> {T_SIM / t_ol:6.0f}x real time; "
+          f"CPU {c_ol * 1e3:7.1f} ms -> {T_SIM / c_ol:6.0f}x")
 
     t0 = time.perf_counter()
     sysd = kane_system(ol, law)
@@ -106,16 +118,15 @@ def main() -> None:
     t_eval = run_ol.df.index.to_numpy()
     y0 = np.zeros(6)
 
-    t0 = time.perf_counter()
-    sol_l = lambdify_baseline(sysd, y0, t_eval)
-    t_lam = time.perf_counter() - t0
-    print(f"  sympy lambdify + solve_ivp DOP853 (rtol {RTOL:g}): {t_lam * 1e3:8.1f} ms  -> mfmlab is {t_lam / t_ol:6.1f}x faster (target >= 5x)")
+    t_lam, c_lam, sol_l = _time(lambda: lambdify_baseline(sysd, y0, t_eval), repeat=1)
+    print(f"  sympy lambdify + solve_ivp DOP853 (rtol {RTOL:g}): wall {t_lam * 1e3:8.1f} ms, CPU {c_lam * 1e3:8.1f} ms "
+          f"-> mfmlab (open loop) is {t_lam / t_ol:6.1f}x faster wall, {c_lam / c_ol:6.1f}x CPU (target >= 5x)")
 
-    t0 = time.perf_counter()
-    sol_p, (gen, t_gen) = pydy_baseline(sysd, y0, t_eval)
-    t_pydy = time.perf_counter() - t0 - t_gen
+    f_pydy, (gen, t_gen) = pydy_baseline(sysd)
     print(f"  pydy {gen} code generation: {t_gen:.1f} s (not counted)")
-    print(f"  pydy {gen} + solve_ivp DOP853 (rtol {RTOL:g}):  {t_pydy * 1e3:8.1f} ms  -> mfmlab is {t_pydy / t_ol:6.1f}x faster (target >= 5x)")
+    t_pydy, c_pydy, sol_p = _time(lambda: f_pydy(y0, t_eval), repeat=2)
+    print(f"  pydy {gen} + solve_ivp DOP853 (rtol {RTOL:g}):  wall {t_pydy * 1e3:8.1f} ms, CPU {c_pydy * 1e3:8.1f} ms "
+          f"-> mfmlab (open loop) is {t_pydy / t_ol:6.1f}x faster wall, {c_pydy / c_ol:6.1f}x CPU (target >= 5x)")
 
     roll = run_ol.df["roll"].to_numpy()
     print(f"  agreement: max |roll_mfmlab - roll_lambdify| = {np.abs(roll - sol_l.y[0]).max():.2e} rad, "
@@ -124,14 +135,14 @@ def main() -> None:
 
     fig = widgets.update()  # the widget's persistent figure (warm-up)
     widgets.figure_png(fig)
-    times = []
+    times, cpus = [], []
     for _ in range(7):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         widgets.figure_png(widgets.update({"rotor_speed": 1100.0 + 100.0 * len(times)}, fig=fig))
         times.append(time.perf_counter() - t0)
-    med = statistics.median(times)
-    print(f"  slider update (simulate 10 s + redraw the figure in place + PNG): median {med * 1e3:.1f} ms of 7 "
-          f"(target < 100 ms)")
+        cpus.append(time.process_time() - c0)
+    print(f"  slider update (simulate 10 s + redraw the figure in place + PNG): median wall "
+          f"{statistics.median(times) * 1e3:.1f} ms, CPU {statistics.median(cpus) * 1e3:.1f} ms of 7 (target < 100 ms)")
     try:
         import os
         print(f"  load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
