@@ -8,8 +8,8 @@ the figure before and after. Screenshots go to ``artifacts/browser/`` and the ti
 
 One JupyterLab server, one Chromium and one page serve the whole module (``xdist_group("browser")``: with
 ``--dist loadgroup`` they run in one xdist worker). The harness is proven first on notebooks written by the test
-itself (``tests/browser/probes.py``), including one that is broken on purpose, so every check is shown to fail when
-it should.
+itself (``tests/browser/probes.py``), including one broken on purpose and one whose kernel dies, so every check is
+shown to fail when it should.
 """
 from __future__ import annotations
 
@@ -232,8 +232,8 @@ def test_probe_slider_redraws_figure_and_animation_plays(lab):
 def test_probe_breakage_is_detected(lab):
     """Each detector fires on the notebook broken on purpose, so a clean report on a course notebook means
     something: the error cell, the ipywidgets error widget of a missing front-end module, the widget output that
-    was not drawn, "Error displaying widget: model not found" of a view without a model (or its "Loading widget..." placeholder
-    still there after the grace time), and the console error."""
+    was not drawn, "Error displaying widget: model not found" of a view without a model (or its "Loading
+    widget..." placeholder still there after the grace time), and the console error."""
     _open_and_run(lab, lab.probe_paths["broken"])
     errors, failures, console = lab.error_outputs(), lab.render_failures(), lab.console.errors()
     lab.shot("probe-broken")
