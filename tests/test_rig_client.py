@@ -192,3 +192,22 @@ def test_replay_on_barge_conserves_roll_momentum_and_integrates_the_moment():
     assert impulse == pytest.approx(J * resp.roll_rate.iloc[-1], rel=0.02)
     with pytest.raises(ValueError, match="servo angle"):
         replay_on_barge(d.drop(columns="servo_angle"))
+
+
+def test_emulator_clocks():
+    """Virtual clock: rig.sleep(10) advances the board clock by exactly 10 s (plus wire time of the
+    exchanges) without waiting; wall clock (time_scale=5): after >= 0.2 s of wall time the board
+    clock has advanced >= 1.0 s (a lower bound only, so host load cannot make it fail)."""
+    import time
+
+    with Rig.open("mfmrig://?barge=none") as rig:
+        t0 = rig.status()["board_t"]
+        w0 = time.monotonic()
+        rig.sleep(10.0)
+        t1 = rig.status()["board_t"]
+        assert time.monotonic() - w0 < 5.0
+        assert 10.0 <= t1 - t0 <= 10.01
+    with Rig.open("mfmrig://?barge=none&time_scale=5") as rig:
+        t0 = rig.status()["board_t"]
+        time.sleep(0.2)
+        assert rig.status()["board_t"] - t0 >= 1.0 - 0.002
