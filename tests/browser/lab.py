@@ -205,7 +205,10 @@ class LabPage:
         """Save (into the server's temporary copy), shut the kernel down and close every tab."""
         self.page.evaluate("""async () => {
             const app = window.jupyterapp; const nb = app.shell.currentWidget;
-            if (nb && nb.context) { await nb.context.save(); if (nb.sessionContext) await nb.sessionContext.shutdown(); }
+            if (nb && nb.context) {
+                await nb.context.save();
+                if (nb.sessionContext) await nb.sessionContext.shutdown();
+            }
             await app.commands.execute('application:close-all');
         }""")
 

@@ -91,7 +91,8 @@ Missing()
 ORPHAN_VIEW = '''\
 from IPython.display import display
 
-# A widget view whose model the kernel never created: "Loading widget...", then "Error displaying widget: model not found".
+# A widget view whose model the kernel never created:
+# "Loading widget...", then "Error displaying widget: model not found".
 display({"application/vnd.jupyter.widget-view+json": {"model_id": "0" * 32, "version_major": 2, "version_minor": 0},
          "text/plain": "orphan widget view"}, raw=True)
 '''
