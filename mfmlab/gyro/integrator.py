@@ -13,7 +13,7 @@ import math
 import numba
 import numpy as np
 
-from mfmlab.frames import exp_so3_jit
+from mfmlab.frames import rotation_update_jit
 from mfmlab.gyro import dynamics as dyn
 from mfmlab.gyro.dynamics import LAW_FEEDBACK, LAW_PIECEWISE, _accel, gimbal_law
 from mfmlab.gyro.dynamics import _wave_moment as _wave_moment_at
@@ -197,10 +197,10 @@ def integrate(w0, R0, phi0, dphi0, t0, dt, n_steps, every, kind, lp, J0, gp, hp,
         n1 = x1 + f * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
         n2 = x2 + f * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
         if rot_mode == 1:
-            th[0] = dt * 0.5 * (x0 + n0)  # eq 104 as printed: Δt ω(t + Δt/2)
-            th[1] = dt * 0.5 * (x1 + n1)
-            th[2] = dt * 0.5 * (x2 + n2)
-            R = R @ exp_so3_jit(th)  # R(t+Δt) = R(t) exp(Δt ω̂(t+Δt/2)) (eq 104)
+            th[0] = 0.5 * (x0 + n0)  # eq 104 as printed, ω(t + Δt/2) ≈ (ω_n + ω_n+1)/2
+            th[1] = 0.5 * (x1 + n1)
+            th[2] = 0.5 * (x2 + n2)
+            R = rotation_update_jit(R, th, dt)  # R(t+Δt) = R(t) exp(Δt ω̂(t+Δt/2)) (eq 104, frames)
         else:
             # θ = ∫ω dt (RKMK4); R(t+Δt) = R(t) exp(θ̂) (eq 104 generalised), in place
             _right_multiply_exp(R, f * (q1a + 2.0 * q2a + 2.0 * q3a + q4a), f * (q1b + 2.0 * q2b + 2.0 * q3b + q4b),
