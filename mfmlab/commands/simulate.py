@@ -8,8 +8,9 @@
 Defaults: barge at rest and upright, no external moment, translation frozen, reduced model,
 rotor 1100 rad/s, φ = 0.3 sin(2πt/1 s) (eq 108), t_end = 10 s, one output row every 0.01 s.
 Internally RK4 + exp map with 10 steps per output row (dt = out/10 = 1 ms by default), which is
-within 1e-9 rad/s of DOP853 at rtol 1e-12 for the thesis case (tests/test_simulate_cli.py checks
-the 1e-6 rad/s promise). Columns are rad/s and rad (ZYX angles).
+within 1e-12 rad/s of DOP853 at rtol 1e-12 for the thesis case (1e-11 for ``--model full``;
+tests/test_simulate_cli.py checks the 1e-6 rad/s promise). Columns are rad/s and rad (ZYX angles).
+Without ``--csv`` a short summary (peak roll rate, roll range) is printed instead of the series.
 """
 from __future__ import annotations
 
