@@ -6,7 +6,8 @@ Usage: ``.venv/bin/python benchmarks/bench_eom.py [--states 2000] [--offset]``
 * cold: a fresh process with an empty cache directory (``MFMLAB_CACHE`` set to a temporary folder):
   sympy derivation, cse, code generation, numba compilation and the first call;
 * cached: a second fresh process with the same cache directory (module and numba machine code on disk);
-* evaluation: the same random states through ``CompiledEOM.mass_matrix`` + ``rhs_terms`` and through
+* evaluation: the same random states through ``CompiledEOM.mass_matrix`` + ``rhs_terms`` (with their
+  input checks), through the raw numba functions of the generated module, and through
   ``sympy.lambdify`` (numpy backend) of ``SymbolicEOM.M_star`` and ``SymbolicEOM.bias()`` with the
   numeric parameters substituted; results are compared (max relative difference is printed).
 No thresholds are asserted; the numbers are printed.
@@ -94,12 +95,20 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     b = run_lambdify()
     t_l = time.perf_counter() - t0
+    mod, p = eom.module, eom.params
+    t0 = time.perf_counter()
+    for q, u, F, M, tau in states:
+        mod.mass_matrix(q, p)
+        mod.bias(q, u, F, M, tau, p)
+    t_raw = time.perf_counter() - t0
     err = max(max(np.abs(x[0] - y[0]).max() / np.abs(y[0]).max(), np.abs(x[1] - y[1]).max() / np.abs(y[1]).max())
               for x, y in zip(a, b))
     n = args.states
     print(f"evaluate M* + (N*u - F*), compiled     : {1e6 * t_c / n:9.1f} us per state")
     print(f"evaluate M* + (N*u - F*), lambdify     : {1e6 * t_l / n:9.1f} us per state")
+    print(f"evaluate, raw numba functions (no checks): {1e6 * t_raw / n:7.1f} us per state")
     print(f"speed ratio lambdify / compiled        : {t_l / t_c:9.1f} x   (max rel. difference {err:.1e})")
+    print(f"speed ratio lambdify / raw numba       : {t_l / t_raw:9.1f} x")
     return 0
 
 

@@ -281,6 +281,12 @@ def test_make_state_rejects_a_non_rotation(barge):
     with pytest.raises(ValueError, match="rates must have 4 entries"):
         barge.make_state(rates=[1.0])
     q, u = barge.make_state()
+    with pytest.raises(ValueError, match="q must have 16 entries, got 3"):
+        barge.rhs_terms(q[:3], u)
+    with pytest.raises(ValueError, match="tau must have 4 entries"):
+        barge.rhs_terms(q, u, tau=[1.0, 2.0])
+    with pytest.raises(ValueError, match="omega contains NaN"):
+        barge.make_state(omega=(np.nan, 0.0, 0.0))
     with pytest.raises(ValueError, match=r"locked: \['gimbal3'\] are not joints"):
         barge.accelerations(q, u, locked=("gimbal3",))
 

@@ -27,12 +27,25 @@ _ROT = {1: rot_x, 2: rot_y, 3: rot_z}
 
 
 def _vec(a, n: int, name: str) -> np.ndarray:
-    v = np.zeros(n) if a is None else np.ascontiguousarray(a, dtype=float).reshape(-1)
+    """a as a finite float64 vector of n entries (ValueError naming ``name`` otherwise); None -> zeros."""
+    if a is None:
+        return np.zeros(n)
+    v = np.ascontiguousarray(a, dtype=float).reshape(-1)
     if v.shape != (n,):
         raise ValueError(f"{name} must have {n} entries, got {v.size}")
     if not np.isfinite(v).all():
         raise ValueError(f"{name} contains NaN or inf: {v}")
     return v
+
+
+def _fast(a, n: int, name: str, zeros: np.ndarray | None = None) -> np.ndarray:
+    """Hot-path variant of :func:`_vec`: a float64 array of the right shape passes unchecked (NaN in,
+    NaN out); None gives the shared ``zeros``; anything else goes through :func:`_vec`."""
+    if type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,) and a.flags.c_contiguous:
+        return a
+    if a is None and zeros is not None:
+        return zeros
+    return _vec(a, n, name)
 
 
 class CompiledEOM:
@@ -65,6 +78,10 @@ class CompiledEOM:
         self.n = len(self.names)
         self.params = tree.parameters()
         self._bodies = tree.bodies
+        self._nj = len(self.joints)
+        self._nq = 12 + self._nj
+        self._z3 = np.zeros(3)  # shared zero loads (the generated functions never write their inputs)
+        self._zj = np.zeros(self._nj)
 
     def __repr__(self) -> str:
         return f"CompiledEOM(n={self.n}, essential velocities {self.names})"
@@ -86,10 +103,10 @@ class CompiledEOM:
         return q, u
 
     def _q(self, q) -> np.ndarray:
-        return _vec(q, 12 + len(self.joints), "q")
+        return _fast(q, self._nq, "q")
 
     def _u(self, u) -> np.ndarray:
-        return _vec(u, self.n, "u")
+        return _fast(u, self.n, "u")
 
     # -- eq 80 ------------------------------------------------------------------------------------------
     def mass_matrix(self, q: ArrayLike, u: ArrayLike | None = None) -> np.ndarray:
@@ -113,8 +130,9 @@ class CompiledEOM:
         moment : 3 floats, N·m, optional
             External moment on the root, root axes (M^(w), eq 72).
         """
-        return self.module.bias(self._q(q), self._u(u), _vec(force, 3, "force"), _vec(moment, 3, "moment"),
-                                _vec(tau, len(self.joints), "tau"), self.params)
+        return self.module.bias(self._q(q), self._u(u), _fast(force, 3, "force", self._z3),
+                                _fast(moment, 3, "moment", self._z3), _fast(tau, self._nj, "tau", self._zj),
+                                self.params)
 
     def b_matrix(self, q: ArrayLike) -> np.ndarray:
         """B (eq 51), shape (6·n_bodies, n): generalized velocities X̊ = B u (eq 52)."""
