@@ -30,7 +30,7 @@ __all__ = ["DEFAULTS", "STABILISER_DEFAULTS", "run_gyro", "update", "run_stabili
 DESCRIPTIONS = {"rotor_speed": "Rotor speed [rad/s]", "amplitude": "Precession amplitude [rad]",
                 "period": "Precession period [s]", "gain": "Gain K"}
 DEFAULTS = {"rotor_speed": 1100.0, "amplitude": 0.3, "period": 1.0, "t_end": 10.0}  # rad/s, rad, s, s
-STABILISER_DEFAULTS = {"rotor_speed": 22000.0, "amplitude": 0.3, "period": 0.86, "gain": 2.0,  # rad/s, rad, s, -
+STABILISER_DEFAULTS = {"rotor_speed": 22000.0, "amplitude": 0.3, "period": 1.0, "gain": 2.0,  # rad/s, rad, s, -
                        "t_end": 20.0, "wave_amplitude": 0.002, "wave_period": 0.86}  # s, m, s
 _RANGES = {  # (min, max, step) of each slider
     "rotor_speed": (0.0, 30000.0, 100.0),  # rad/s
@@ -123,7 +123,7 @@ def update_stabiliser(values: Mapping | None = None, *, fig: Figure | None = Non
 
     runs = run_stabiliser(values)
     amp = {k: 0.5 * np.ptp(np.degrees(r.df["roll"].iloc[len(r.df) // 2:])) for k, r in runs.items()}
-    title = "steady roll amplitude — " + ", ".join(f"{k}: {a:.2f}°" for k, a in amp.items())
+    title = "steady roll amplitude (beam seas, LC0 model)\n" + ", ".join(f"{k}: {a:.2f}°" for k, a in amp.items())
     if fig is not None and hasattr(fig, "_mfmlab_stab"):
         ax = fig._mfmlab_stab
         dfs = list(runs.values())
@@ -132,8 +132,8 @@ def update_stabiliser(values: Mapping | None = None, *, fig: Figure | None = Non
             txt.set_text(name)
         ax.set_title(title)
         return fig
-    fig = Figure(figsize=(7.5, 3.6))
-    fig.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.14)
+    fig = Figure(figsize=(7.5, 3.8))
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.86, bottom=0.13)
     ax = fig.add_subplot()
     plot_roll_comparison({k: r.df for k, r in runs.items()}, ax=ax, title=title)
     fig._mfmlab_stab = ax
