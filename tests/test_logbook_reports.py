@@ -1,9 +1,10 @@
-"""Thesis tables regenerated from a logbook (Tables 3, 6/5, 7) on the synthetic campaign, whose true
+"""Thesis tables regenerated from a logbook (Tables 3, 5, 6, 7) on the synthetic campaign, whose true
 values are known: the logbook → tank pipeline must recover them, honour rejections and use its cache."""
 from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -21,7 +22,7 @@ LAMBDA = 27.0  # thesis eq 83
 def campaign(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tank")
     table = synthetic.write_campaign(folder, seed=2017)
-    truth = {row.file: json.loads((folder / row.sidecar).read_text())["truth"] for row in table.itertuples()}
+    truth = {Path(row.file).name: json.loads((folder / row.sidecar).read_text())["truth"] for row in table.itertuples()}
     return folder, table, truth
 
 
@@ -44,11 +45,14 @@ def test_import_campaign_metadata(lb, campaign):
     Hs, Tp and the sidecar's return period); repeats count identical conditions (two DIR1 r.p. 10 runs)."""
     _, table, _ = campaign
     runs = lb.runs()
-    assert len(runs) == len(table) and list(runs["original_name"]) == list(table["file"])
+    assert len(runs) == len(table) and list(runs["original_name"]) == [Path(f).name for f in table["file"]]
+    assert list(runs["heading"].fillna("-")) == [d if k != "decay" else "-" for k, d in zip(table.kind, table.direction)]
     irr = runs[runs["kind"] == "irregular"]
     assert list(irr["return_period_yr"]) == [10.0, 50.0, 10.0] and list(irr["repeat"]) == [1, 1, 2]
-    reg = runs[runs["kind"] == "regular"]
+    reg = runs[(runs["kind"] == "regular") & (runs["heading"] == "DIR1")]
     assert (reg["wave_height_m"] == 0.02).all() and sorted(reg["wave_period_s"]) == [0.7, 0.8, 0.85, 0.9, 1.0, 1.2]
+    head = runs[runs["heading"] == "DIR3"]
+    assert (head["kind"] == "regular").all() and len(head) == 5
     assert runs.loc[runs["kind"] == "decay", "heading"].isna().all()
     # lost QTM frames are counted (read_qtm.missing_frames), equal to the frames the generator removed
     assert list(runs["missing_frames"]) == list(table["n_removed_frames"])
@@ -92,8 +96,33 @@ def test_rao_points_recover_true_rao(lb, campaign):
     t6 = rao_table(lb)
     assert t6.loc["peak_period_s", "test"] == pytest.approx(0.85 * math.sqrt(LAMBDA), rel=1e-9)
     assert t6.loc["roll_rao_deg_per_m", "moses"] == 4.2  # Table 6, MOSES
+    assert list(t6["thesis_test"]) == [5.4, 14.3]  # Table 6, test (printed)
     dev = abs(4.2 - t6.loc["roll_rao_deg_per_m", "test"]) / t6.loc["roll_rao_deg_per_m", "test"] * 100
     assert t6.loc["roll_rao_deg_per_m", "deviation_pct"] == pytest.approx(dev, rel=1e-12)
+
+
+def test_table5_pitch_rao_recovers_true_values(lb, campaign):
+    """Table 5 from the logbook (DIR3, LC0, pitch; the five head-sea runs): each RAO point equals the
+    generator's pitch RAO (model deg/m ÷ λ, full scale, eq 87) within 2 %, at periods T × √λ; the peak is
+    the run at the generator's true peak period (4.5 s full scale, 1e-9) with the true peak RAO
+    (2.6 deg/m, the value the generator was tuned to) within 2 %; MOSES and printed test columns = Table 5."""
+    _, _, truth = campaign
+    pts = rao_points(lb, heading="DIR3", lc="LC0", motion="pitch")
+    want = _truth_by_run(lb, truth, "pitch_rao_deg_per_m")
+    assert sorted(pts.index) == sorted(want) and len(pts) == 5
+    for rid, row in pts.iterrows():
+        assert row["rao_deg_per_m"] == pytest.approx(want[rid] / LAMBDA, rel=0.02)
+    t5 = rao_table(lb, heading="DIR3", lc="LC0", motion="pitch", table="table05")
+    assert list(t5.index) == ["peak_period_s", "pitch_rao_deg_per_m"]
+    tp = next(iter(_truth_by_run(lb, truth, "pitch_rao_peak_period_s").values()))
+    hp = next(iter(_truth_by_run(lb, truth, "pitch_rao_peak_deg_per_m").values()))
+    assert t5.loc["peak_period_s", "test"] == pytest.approx(tp * math.sqrt(LAMBDA), rel=1e-9)
+    assert t5.loc["pitch_rao_deg_per_m", "test"] == pytest.approx(hp / LAMBDA, rel=0.02)
+    assert list(t5["moses"]) == [5.6, 4.2] and list(t5["thesis_test"]) == [4.5, 2.6]  # Table 5 as printed
+    dev = abs(4.2 - t5.loc["pitch_rao_deg_per_m", "test"]) / t5.loc["pitch_rao_deg_per_m", "test"] * 100
+    assert t5.loc["pitch_rao_deg_per_m", "deviation_pct"] == pytest.approx(dev, rel=1e-12)
+    with pytest.raises(ValueError, match="no accepted regular runs"):
+        rao_points(lb, heading="DIR2", motion="pitch")
 
 
 def test_significant_table_recovers_true_values(lb, campaign):
@@ -111,5 +140,6 @@ def test_significant_table_recovers_true_values(lb, campaign):
         assert t7.loc["roll_acceleration_deg_s2", c] == pytest.approx(tr["roll_acc_sig_deg_s2"] / LAMBDA, rel=0.02)
     np.testing.assert_allclose(t7["test_avg"], t7[runs].mean(axis=1), rtol=1e-12)
     assert list(t7["moses"]) == [11.05, 15.04, 21.31]
+    assert list(t7["thesis_test_avg"]) == [15.39, 19.62, 25.49]  # Table 7, test average (printed)
     with pytest.raises(ValueError, match="no accepted irregular runs"):
         significant_table(lb, heading="DIR3")

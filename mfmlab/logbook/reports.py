@@ -92,8 +92,9 @@ def significant_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", 
 
     Rows: roll (deg), angular velocity (deg/s), angular acceleration (deg/s²), full scale
     (angles unchanged, angular velocity × λ^-1/2, acceleration × λ^-1). Columns: one per run,
-    ``test_avg``, ``moses`` (from the thesis table ``table``), ``deviation_pct``
-    = |MOSES − test| / test × 100.
+    ``test_avg`` (the logbook's runs), ``moses`` (from the thesis table ``table``),
+    ``deviation_pct`` = |MOSES − test| / test × 100, and ``thesis_test_avg`` (the test average
+    printed in ``table``, for comparison).
     """
     from mfmlab.hydro.moses import deviation_pct
     from mfmlab.hydro.scaling import LAMBDA, to_full
@@ -113,6 +114,7 @@ def significant_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", 
     out.insert(1, "unit", ref.loc[out.index, "unit"])
     out["moses"] = ref.loc[out.index, "moses"].astype(float)
     out["deviation_pct"] = deviation_pct(out["test_avg"].to_numpy(), out["moses"].to_numpy())
+    out["thesis_test_avg"] = ref.loc[out.index, "test_avg"].astype(float)
     return out
 
 
@@ -145,7 +147,12 @@ def rao_points(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", motion:
 def rao_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", motion: str = "roll",
               table: str = "table06") -> pd.DataFrame:
     """Table 5 (DIR3, pitch) or 6 (DIR1, roll) from the logbook: the RAO's peak period (s) and peak
-    response (deg/m), full scale, test vs MOSES, deviation = |MOSES − test| / test × 100."""
+    response (deg/m), full scale, test vs MOSES, deviation = |MOSES − test| / test × 100.
+
+    Columns: ``quantity``, ``unit``, ``test`` (the largest RAO point of the logbook's runs,
+    :func:`mfmlab.hydro.rao.peak`), ``moses`` and ``thesis_test`` (both as printed in ``table``),
+    ``deviation_pct``; index: the table's keys (``peak_period_s``, ``<motion>_rao_deg_per_m``).
+    """
     from mfmlab.hydro.moses import deviation_pct
     from mfmlab.hydro.rao import peak
     from mfmlab.io.tables import load
@@ -157,4 +164,5 @@ def rao_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", motion: 
                         "test": [pk["period_s"], pk["value"]], "moses": ref.loc[keys, "moses"].astype(float)},
                        index=keys)
     out["deviation_pct"] = deviation_pct(out["test"].to_numpy(), out["moses"].to_numpy())
+    out["thesis_test"] = ref.loc[keys, "test"].astype(float)
     return out
