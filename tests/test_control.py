@@ -103,3 +103,21 @@ def test_damping_ratio_reading_agrees_with_the_decay_module():
     from mfmlab.seakeeping import DECAY_DAMPING_RATIO
 
     assert DECAY_DAMPING_RATIO == pytest.approx(decay.interpret_table3().loc[16, "damping_ratio"], abs=1e-12)
+
+
+def test_seakeeping_fallback_without_the_hydrostatics_module(monkeypatch):
+    """Without mfmlab.hydro.hydrostatics the floating model falls back to the thesis alone for LC0 (eq 84
+    displacement, eq 107 inertia, GM from eq 81 so the period is Table 3's 0.845 s; full scale 0.845·√27 s)
+    and refuses LC1/LC2 with a message that says why."""
+    import sys
+
+    from mfmlab.seakeeping import Seakeeping
+
+    monkeypatch.setitem(sys.modules, "mfmlab.hydro.hydrostatics", None)  # import now raises ImportError
+    sk = Seakeeping.from_loading_condition("LC0", scale="model")
+    assert sk.displacement == pytest.approx(318e3 * 1000 / (27**3 * 1025))
+    assert 2 * math.pi * math.sqrt(sk.roll_inertia / sk.roll_stiffness) == pytest.approx(0.845, rel=1e-12)
+    full = Seakeeping.from_loading_condition("LC0", scale="full")
+    assert 2 * math.pi * math.sqrt(full.roll_inertia / full.roll_stiffness) == pytest.approx(0.845 * math.sqrt(27), rel=1e-12)
+    with pytest.raises(ValueError, match="hydrostatics"):
+        Seakeeping.from_loading_condition("LC1")
