@@ -9,13 +9,18 @@ included, against this derivation).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mfmlab.control import Sinusoid
+    from mfmlab.gyrobarge import GyroBarge
 
 __all__ = ["kane_system", "kane_omega_dot"]
 
 
-def kane_system(barge, law):
+def kane_system(barge: "GyroBarge", law: "Sinusoid") -> dict:
     """The floating gyro barge (``barge.pack("full")``) with a sinusoidal gimbal law, by Kane's method.
 
     Returns a dict: ``q`` (roll, pitch, yaw), ``u`` (ω1..3), ``t``, ``spec`` (specified φ, φ̇, φ̈ and the
