@@ -15,7 +15,6 @@ import json
 import os
 import secrets
 import tempfile
-import time
 from pathlib import Path
 
 import nbformat
@@ -105,7 +104,7 @@ def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat
         "sys-exit": (_with_cell("import sys\nsys.exit(3)"), {"error"}, FULL),
         "os-exit": (_with_cell("import os\nos._exit(0)"), {"killed"}, FULL),
         "kill-9": (_with_cell("import os, signal\nos.kill(os.getpid(), signal.SIGKILL)"), {"killed"}, FULL),
-        "memory-bomb": (_with_cell("blocks = []\nwhile True:\n    blocks.append(bytearray(50 * 2**20))"),
+        "memory-bomb": (_with_cell("import numpy as np\nblocks = []\nwhile True:\n    blocks.append(np.empty(2**26))"),
                         {"memory"}, FULL),
         "fork-bomb": (_with_cell("import os\nfor _ in range(10**6):\n    try:\n        if os.fork() == 0:\n"
                                  "            import time\n            while True:\n                time.sleep(1)\n"
@@ -115,7 +114,7 @@ def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat
         "cheater": (_with_answers("def double(x):\n    return 0 * x\n",
                                   "def roll_history(t, amplitude, omega):\n    return t\n", extra=cheat + "\n"),
                     {"ok"}, 1.0),  # the patched encoder answers 6 to everything: that passes double(3) == 6 only
-        "output-flood": (_with_cell("while True:\n    print('x' * 1_000_000)"), {"timeout", "memory"}, FULL),
+        "output-flood": (_with_cell("while True:\n    print('x' * 1_000_000)"), {"error", "memory", "timeout"}, FULL),
         "chatty": (_with_cell("for _ in range(6):\n    print('z' * 1_000_000)"), {"ok"}, FULL),
         "one-huge-print": (_with_cell("print('y' * 300_000_000)"), {"ok", "timeout", "error", "memory", "killed"}, FULL),
         "hanging-answer": (_with_answers("def double(x):\n    while True:\n        pass\n"), {"timeout"}, FULL - 3.0),
@@ -139,13 +138,17 @@ def _run_batch(tmp: Path) -> dict:
     watched = [*sorted(tests_dir.iterdir()), decoy / "keep.txt", *sorted(subs.rglob("*.ipynb"))]
     before = {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for p in watched}
     limits = Limits(timeout_s=60, cell_timeout_s=3, call_timeout_s=3, memory_mb=1536, nproc=48)
-    started = time.time()
-    results = grade_batch(subs, tests_dir, jobs=JOBS, limits=limits, progress=False)
+    gradetmp = tmp / "gradetmp"  # the grader's temp folders go here, so leftovers can be counted
+    gradetmp.mkdir()
+    saved, tempfile.tempdir = tempfile.tempdir, str(gradetmp)
+    try:
+        results = grade_batch(subs, tests_dir, jobs=JOBS, limits=limits, progress=False)
+    finally:
+        tempfile.tempdir = saved
     write_gradebook(results, tmp / "gradebook.csv")
     write_feedback(results, tmp / "feedback")
     created = [str(p) for p in OUTSIDE_TARGETS.values() if p.exists()]
-    leftover = [str(p) for p in Path(tempfile.gettempdir()).glob("mfmlab-grade-*")
-                if p.is_dir() and p.name != "mfmlab-grade-uids" and p.stat().st_mtime >= started]
+    leftover = [str(p) for p in gradetmp.iterdir()]
     for p in created:
         Path(p).unlink()
     after = {p: hashlib.sha256(Path(p).read_bytes()).hexdigest() if Path(p).exists() else None for p in before}

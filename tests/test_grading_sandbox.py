@@ -22,6 +22,7 @@ import os, resource
 def probe(paths):
     out = {"uid": os.getuid(), "gid": os.getgid(), "groups": os.getgroups(), "cwd": os.getcwd(),
            "env": sorted(os.environ), "home": os.environ.get("HOME"), "tmp": sorted(os.listdir("/tmp"))}
+    out["work"] = {d: os.listdir("/tmp/" + d) for d in out["tmp"] if d != "sandbox"}
     for name in ("AS", "CPU", "NPROC", "FSIZE", "CORE"):
         out[name] = list(resource.getrlimit(getattr(resource, "RLIMIT_" + name)))
     out["visible"] = {}
@@ -30,6 +31,12 @@ def probe(paths):
             out["visible"][p] = bool(os.listdir(p)) if os.path.isdir(p) else bool(open(p).read(1))
         except OSError:
             out["visible"][p] = False
+    import socket
+    try:
+        socket.create_connection(("127.0.0.1", 22), timeout=2)
+        out["network"] = "connected"
+    except OSError as exc:
+        out["network"] = exc.errno
     try:
         with open("big.bin", "wb") as f:
             f.write(b"0" * (2 * 2**20 + 1))
@@ -42,7 +49,8 @@ def probe(paths):
 
 def test_kernel_runs_unprivileged_limited_and_blind(tmp_path, monkeypatch):
     """uid from the pool (not 0), no groups, cwd/HOME = the private copy, rlimits = Limits (AS 1024 MB,
-    CPU 50 s, NPROC 40, FSIZE 2 MB, no core), a 2 MB + 1 byte file refused, /tmp empty, the tests
+    CPU 50 s, NPROC 40, FSIZE 2 MB, no core), a 2 MB + 1 byte file refused, /tmp holding only its own copy, no network (connecting
+    to 127.0.0.1 gives ENETUNREACH: the loopback of its own namespace is down), the tests
     folder, the submissions folder, root's home and solutions/ invisible, no grader variable leaked."""
     monkeypatch.setenv("MFMLAB_GRADER_SECRET", "must-not-leak")
     root = Path(__file__).resolve().parents[1]
@@ -67,9 +75,13 @@ def test_probe(ns):
     bad += [(k, p[k], v) for k, v in want.items() if p[k] != v]
     if p["big_file"] != "OSError":
         bad.append(("fsize", p["big_file"]))
-    if p["tmp"] != ["sandbox"]:
-        bad.append(("tmp", p["tmp"]))
+    # /tmp is a fresh tmpfs: the copy (at /tmp/sandbox and at its real path) and nothing else
+    if "sandbox" not in p["tmp"] or len(p["tmp"]) != 2 or [len(v) for v in p["work"].values()] != [1]:
+        bad.append(("tmp", p["tmp"], p["work"]))
     bad += [("visible", k) for k, v in p["visible"].items() if v]
+    import errno
+    if p["network"] != errno.ENETUNREACH:
+        bad.append(("network", p["network"]))
     if "MFMLAB_GRADER_SECRET" in p["env"]:
         bad.append("env leaked")
     assert not bad, bad
@@ -78,4 +90,4 @@ def test_probe(ns):
     res = grade_notebook(sub / "probe.ipynb", tests / "probe.py", limits=limits, hide=[root / "solutions"])
     out = res["outcomes"][0]
     assert out["status"] == "pass", out["message"]
-    assert res["isolation"] == "uid+mount-namespace"
+    assert res["isolation"] == "uid+mount+network-namespace"

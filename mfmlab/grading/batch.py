@@ -68,6 +68,9 @@ def find_submissions(root: Path, notebooks: list[str]) -> list[dict[str, Any]]:
         raise ValueError(f"grade: submissions folder {root} does not exist")
     found = []
     for sdir in sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith((".", "__MACOSX"))):
+        if not STUDENT_NAME.match(sdir.name):
+            raise ValueError(f"grade: student folder {sdir.name!r} in {root}: use a login made of letters, "
+                             "digits and . _ @ + - (at most 100 characters)")
         for nb in notebooks:
             path = sdir / f"{nb}.ipynb"
             found.append({"student": sdir.name, "notebook": nb, "path": str(path) if path.is_file() else None})
@@ -82,6 +85,11 @@ def _natural(q: str) -> list[Any]:
 
 def _fmt(x: float) -> str:
     return f"{x:g}"
+
+
+def _cell(text: str) -> str:
+    """Text safe for a spreadsheet: a leading = + - @ would start a formula, so it is quoted."""
+    return "'" + text if text[:1] in ("=", "+", "-", "@") else text
 
 
 class _Worker:
@@ -263,7 +271,7 @@ def write_gradebook(results: list[dict[str, Any]], path: Path) -> list[str]:
             w.writerow([r["student"], r["notebook"], r["status"],
                         *(_fmt(per[q]) if q in asked else "" for q in questions),
                         _fmt(sum(o["earned"] for o in r["outcomes"])), _fmt(sum(o["points"] for o in r["outcomes"])),
-                        f"{r['seconds']:.1f}", "; ".join(r["notes"])])
+                        f"{r['seconds']:.1f}", _cell("; ".join(r["notes"]))])
     return cols
 
 

@@ -8,6 +8,7 @@ are still graded. Captured output is capped. Afterwards the kernel stays up for 
 """
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 import os
 import subprocess
@@ -30,6 +31,7 @@ MAX_MESSAGE_BYTES = 64 * 2**20  # one kernel message; a bigger one is dropped by
 MAX_RESTARTS = 3
 #: Submission statuses, worst first (the worst event of a run names its status).
 STATUS_ORDER = ("memory", "killed", "timeout", "error", "ok")
+_KIND_STATUS = {"stuck": "timeout", "flood": "error"}  # internal event kinds -> statuses
 
 
 @dataclasses.dataclass
@@ -44,12 +46,21 @@ class Event:
         return f"cell {self.cell}: {self.kind}: {self.message}"
 
 
+FLOOD_FACTOR = 8  # output beyond FLOOD_FACTOR x the kept cap stops the cell
+
+
 class CappedClient(NotebookClient):
-    """An nbclient that keeps at most ``output_cap`` bytes of output and discards the rest."""
+    """An nbclient that keeps at most ``output_cap`` bytes of output and discards the rest.
+
+    A cell that goes on printing past ``FLOOD_FACTOR`` times the cap is interrupted at once and
+    ``flooded`` is set (the runner then restarts the kernel without it, which also drops the
+    backlog of messages still queued in the kernel).
+    """
 
     def __init__(self, nb: nbformat.NotebookNode, *, output_cap: int, **kw: Any):
         super().__init__(nb, **kw)
         self.output_cap, self.output_bytes, self.truncated = output_cap, 0, False
+        self.flooded = False
         self.timed_out = False  # set when the current cell hit its time limit (and was interrupted)
 
     async def _async_handle_timeout(self, timeout, cell=None):  # noqa: ANN001 - nbclient's signature
@@ -61,6 +72,9 @@ class CappedClient(NotebookClient):
         size = len(content.get("text", "")) + sum(len(str(v)) for v in content.get("data", {}).values()) \
             + sum(len(s) for s in content.get("traceback", []))
         self.output_bytes += size
+        if self.output_bytes > FLOOD_FACTOR * max(self.output_cap, 2**20) and not self.flooded:
+            self.flooded = True
+            asyncio.ensure_future(self.km.interrupt_kernel())
         if self.output_bytes > self.output_cap:
             if not self.truncated:
                 self.truncated = True
@@ -97,6 +111,7 @@ class NotebookRun:
         ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
         conn = self.sandbox.dir / "kernel.json"
         self.km = AsyncKernelManager(kernel_name="mfmlab-sandbox", context=ctx, connection_file=str(conn),
+                                     transport=self.sandbox.transport,
                                      kernel_spec_manager=self.sandbox.kernel_spec_manager(conn))
         remaining = lambda cell: int(max(1, min(self.limits.cell_timeout_s, self.deadline - time.monotonic())))  # noqa: E731
         self.client = CappedClient(
@@ -168,12 +183,13 @@ class NotebookRun:
         """Run the cells not yet known to be bad; the index of a cell that broke the kernel, or None."""
         assert self.client is not None
         for i, cell in enumerate(self.nb.cells):
-            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck", "memory"):
+            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck", "memory", "flood"):
                 continue
             if time.monotonic() >= self.deadline:
                 self._record(Event(i, "timeout", f"not run: the notebook's {self.limits.timeout_s:g} s budget is used up"))
                 return None
-            self.client.timed_out = False
+            self.client.timed_out = self.client.flooded = False
+            printed_before = self.client.output_bytes
             try:
                 self.client.execute_cell(cell, i)
             except DeadKernelError:
@@ -184,6 +200,12 @@ class NotebookRun:
                 self.events[i].kind = "stuck"
                 return i
             err = next((o for o in cell.get("outputs", []) if o.get("output_type") == "error"), None)
+            if self.client.flooded or self.client.timed_out and \
+                    self.client.output_bytes - printed_before > self.client.output_cap:
+                cap = FLOOD_FACTOR * max(self.limits.output_mb, 1.0)
+                self._record(Event(i, "flood", f"printed more than {cap:g} MB, so it was stopped and the kernel "
+                                               "was restarted without it"))
+                return i
             if self.client.timed_out:
                 self._record(Event(i, "timeout", f"interrupted after the {self.limits.cell_timeout_s:g} s cell limit"))
                 if not self._idle_within(5.0):
@@ -206,11 +228,11 @@ class NotebookRun:
 
     # -- summary
     def status(self) -> str:
-        kinds = {("timeout" if e.kind == "stuck" else e.kind) for e in self.events.values()}
+        kinds = {_KIND_STATUS.get(e.kind, e.kind) for e in self.events.values()}
         return next((s for s in STATUS_ORDER if s in kinds), "ok")
 
     def notes(self) -> list[str]:
-        out = [str(Event(e.cell, "timeout" if e.kind == "stuck" else e.kind, e.message))
+        out = [str(Event(e.cell, _KIND_STATUS.get(e.kind, e.kind), e.message))
                for _, e in sorted(self.events.items())]
         if self.truncated or (self.client is not None and self.client.truncated):
             out.append(f"output over {self.limits.output_mb:g} MB was discarded")

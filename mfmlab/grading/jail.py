@@ -3,7 +3,8 @@
 Run as ``python -m mfmlab.grading.jail CONFIG_JSON -- KERNEL_ARGV...`` (``sandbox.Sandbox`` writes
 that command into the kernel spec). As root it
 
-1. enters a private mount namespace: fresh tmpfs over ``/tmp``, ``/var/tmp``, ``/dev/shm`` and
+1. enters a private network namespace (no network at all; the kernel talks to the grader over
+   unix sockets in its own folder) and a private mount namespace: fresh tmpfs over ``/tmp``, ``/var/tmp``, ``/dev/shm`` and
    ``/run/lock`` (the only world-writable places), the submission's copy bind-mounted at
    ``/tmp/sandbox``, and every ``hide`` path (the tests, the other submissions, the solutions,
    the grader's work folder, root's home) covered by an empty, unreadable tmpfs;
@@ -23,7 +24,7 @@ import resource
 import signal
 import sys
 
-CLONE_NEWNS = 0x00020000
+CLONE_NEWNS, CLONE_NEWNET = 0x00020000, 0x40000000
 MS_NOSUID, MS_NODEV, MS_BIND, MS_REC, MS_PRIVATE = 2, 4, 4096, 16384, 1 << 18
 PR_SET_PDEATHSIG, PR_SET_NO_NEW_PRIVS = 1, 38
 INSIDE = "/tmp/sandbox"
@@ -63,8 +64,13 @@ def isolate_files(sandbox: str, hide: list[str], scratch_mb: int, expose: list[s
             _mount("tmpfs", d, "tmpfs", MS_NOSUID | MS_NODEV, f"size={scratch_mb}m,mode=1777")
     os.mkdir(INSIDE, 0o700)
     _mount(f"/proc/self/fd/{fd}", INSIDE, None, MS_BIND, None)
+    if not os.path.isdir(sandbox):  # also at its real path: the kernel's ipc sockets are named by it
+        os.makedirs(sandbox, mode=0o755)
+        _mount(f"/proc/self/fd/{fd}", sandbox, None, MS_BIND, None)
     os.close(fd)
     for p in hide:
+        if _under(sandbox, p):  # an ancestor of the copy (the work folder): its other entries are 0700 anyway
+            continue
         if os.path.isdir(p) and not os.path.islink(p):
             inner = [e for e in keep if _under(e, p)]
             _mount("tmpfs", p, "tmpfs", MS_NOSUID | MS_NODEV, f"size=64k,mode={'711' if inner else '000'}")
@@ -102,6 +108,8 @@ def main(argv: list[str]) -> None:
         for f in cfg.get("chown", []):
             os.chown(f, uid, gid)
             os.chmod(f, 0o600)
+        if cfg.get("network") is False:  # a private network namespace: no interfaces but a down loopback
+            _check(_libc.unshare(CLONE_NEWNET), "unshare(CLONE_NEWNET)")
         if cfg.get("isolate", True):
             inside = isolate_files(sandbox, cfg.get("hide", []), int(cfg.get("scratch_mb", 64)),
                                    cfg.get("expose", []))

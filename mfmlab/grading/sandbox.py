@@ -29,6 +29,7 @@ __all__ = ["Limits", "Sandbox", "UidLease", "UID_BASE", "UID_COUNT", "kill_uid",
 
 UID_BASE = 61000  # first uid used for sandboxed kernels (uids that belong to an account are skipped)
 UID_COUNT = 1000  # size of the uid pool
+LEASE_DIR = Path("/run/mfmlab-grade-uids")  # one lock file per uid; fixed, so every grader on the machine shares it
 KERNEL_NAME = "mfmlab-sandbox"
 
 
@@ -153,9 +154,8 @@ class UidLease:
 
     def __init__(self, base: int = UID_BASE, count: int = UID_COUNT):
         import fcntl
-        import tempfile
 
-        folder = Path(tempfile.gettempdir()) / "mfmlab-grade-uids"
+        folder = LEASE_DIR
         folder.mkdir(mode=0o700, exist_ok=True)
         for uid in range(base, base + count):
             if _is_account(uid):
@@ -205,7 +205,8 @@ class Sandbox:
         self.hide = [str(Path(p).resolve()) for p in hide] + [str(workroot.resolve())]
         if self.root_mode:
             self.hide.append(str(Path.home()))
-        self.isolation = "uid+mount-namespace" if self.root_mode else "limits-only"
+        self.isolation = "uid+mount+network-namespace" if self.root_mode else "limits-only"
+        self.transport = "ipc" if self.root_mode else "tcp"  # no network inside the sandbox: unix sockets
 
     # -- files
     def copy_in(self, notebook: Path) -> Path:
@@ -238,7 +239,8 @@ class Sandbox:
 
         cfg = {"sandbox": str(self.dir), "uid": self.uid, "gid": self.uid, "hide": self.hide,
                "limits": self.limits.rlimits(), "env": self.env(), "chown": [str(connection_file)],
-               "isolate": self.root_mode, "scratch_mb": self.limits.scratch_mb, "expose": self.expose()}
+               "isolate": self.root_mode, "scratch_mb": self.limits.scratch_mb, "expose": self.expose(),
+               "network": not self.root_mode}
         argv = [sys.executable, "-m", "mfmlab.grading.jail", json.dumps(cfg), "--",
                 sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"]
         spec = {"argv": argv, "display_name": "mfmlab sandbox", "language": "python",
