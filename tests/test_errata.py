@@ -208,3 +208,40 @@ def test_eq18_printed_velocity_is_a_position():
     rd = (r(1e-6) - r(-1e-6)) / 2e-6
     assert np.abs(rd - v).max() < 1e-9
     assert np.abs(rd - r(0.0)).max() > 0.1
+
+
+# --- Tables and prose (ERRATA.md, last section): checked against the thesis's own tables ------
+
+def test_tables_table1_dir1_wavelength():
+    """Table 1 DIR1 prints L = 30 m for Tp = 5 s; deep water gTp²/2π = 39.0 m (abs 0.1 m), while every
+    other printed L of Tables 1–2 agrees with gTp²/2π within 1 m."""
+    from mfmlab.io.tables import load
+
+    g = 9.81  # m/s^2
+    for n in (1, 2):
+        for _, r in load(n).iterrows():
+            deep = g * r["tp_full_s"] ** 2 / (2 * math.pi)
+            if n == 1 and r["direction"] == "DIR1":
+                assert r["l_full_m"] == 30 and abs(deep - 39.0) < 0.1
+            else:
+                assert abs(r["l_full_m"] - deep) < 1.0, (n, r["direction"], r["l_full_m"], deep)
+
+
+def test_tables_roll_deviation_claim():
+    """§10.2.3 says all roll deviations are below 33 %: true for DIR1 (Tables 7, 8, 13, 14, 19), false for
+    DIR2, where Table 15 prints 179 %."""
+    from mfmlab.io.tables import load
+
+    roll = lambda n: load(n).query("quantity == 'Roll'")["deviation_pct"].max()  # noqa: E731
+    assert max(roll(n) for n in (7, 8, 13, 14, 19)) <= 33
+    assert roll(15) == 179 and max(roll(n) for n in (9, 10, 15, 16)) > 33
+
+
+def test_tables_bilge_headings():
+    """Tables 25–27 give headings 90° and 30°, but §9.1.2 says the bilge-keel analyses were in DIR1 (90°) and
+    DIR3 (0°): the printed 30° is DIR2's heading."""
+    from mfmlab.io.tables import load
+
+    for n in (25, 26, 27):
+        assert sorted(load(n)["heading_deg"]) == [30, 90]
+    assert load(9)["heading_deg"].iloc[0] == 30 and load(11)["heading_deg"].iloc[0] == 0
