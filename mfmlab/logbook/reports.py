@@ -92,9 +92,8 @@ def significant_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", 
 
     Rows: roll (deg), angular velocity (deg/s), angular acceleration (deg/s²), full scale
     (angles unchanged, angular velocity × λ^-1/2, acceleration × λ^-1). Columns: one per run,
-    ``test_avg`` (the logbook's runs), ``moses`` (from the thesis table ``table``),
-    ``deviation_pct`` = |MOSES − test| / test × 100, and ``thesis_test_avg`` (the test average
-    printed in ``table``, for comparison).
+    ``test_avg`` (the logbook's runs), ``thesis_test_avg`` (the test average printed in ``table``,
+    for comparison), ``moses`` (from ``table``), ``deviation_pct`` = |MOSES − test| / test × 100.
     """
     from mfmlab.hydro.moses import deviation_pct
     from mfmlab.hydro.scaling import LAMBDA, to_full
@@ -114,7 +113,7 @@ def significant_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", 
     out.insert(1, "unit", ref.loc[out.index, "unit"])
     out["moses"] = ref.loc[out.index, "moses"].astype(float)
     out["deviation_pct"] = deviation_pct(out["test_avg"].to_numpy(), out["moses"].to_numpy())
-    out["thesis_test_avg"] = ref.loc[out.index, "test_avg"].astype(float)
+    out.insert(out.columns.get_loc("test_avg") + 1, "thesis_test_avg", ref.loc[out.index, "test_avg"].astype(float))
     return out
 
 
@@ -150,7 +149,7 @@ def rao_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", motion: 
     response (deg/m), full scale, test vs MOSES, deviation = |MOSES − test| / test × 100.
 
     Columns: ``quantity``, ``unit``, ``test`` (the largest RAO point of the logbook's runs,
-    :func:`mfmlab.hydro.rao.peak`), ``moses`` and ``thesis_test`` (both as printed in ``table``),
+    :func:`mfmlab.hydro.rao.peak`), ``thesis_test`` and ``moses`` (both as printed in ``table``),
     ``deviation_pct``; index: the table's keys (``peak_period_s``, ``<motion>_rao_deg_per_m``).
     """
     from mfmlab.hydro.moses import deviation_pct
@@ -164,5 +163,5 @@ def rao_table(lb: "Logbook", *, heading: str = "DIR1", lc: str = "LC0", motion: 
                         "test": [pk["period_s"], pk["value"]], "moses": ref.loc[keys, "moses"].astype(float)},
                        index=keys)
     out["deviation_pct"] = deviation_pct(out["test"].to_numpy(), out["moses"].to_numpy())
-    out["thesis_test"] = ref.loc[keys, "test"].astype(float)
+    out.insert(out.columns.get_loc("test") + 1, "thesis_test", ref.loc[keys, "test"].astype(float))
     return out
