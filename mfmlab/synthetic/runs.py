@@ -137,8 +137,14 @@ def regular_run(*, seed: int, period_s: float, wave_height_m: float, duration_s:
                       "truth": truth, "spike_frames": (spikes + 1).tolist(), "removed_frames": (lost + 1).tolist()}
 
 
-def _head_sea_run(rng, t, eta, ramp, *, a, f, period_s, wave_height_m, ramp_s, model: PitchModel):
-    """DIR3 part of :func:`regular_run`: pitch = Re{H_θ a e^{iωt}}, defects on the pitch channel."""
+def _head_sea_run(rng: np.random.Generator, t: np.ndarray, eta: np.ndarray, ramp: np.ndarray, *, a: float,
+                  f: float, period_s: float, wave_height_m: float, ramp_s: float, model: PitchModel,
+                  ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """DIR3 part of :func:`regular_run`: pitch = Re{H_θ a e^{iωt}}, defects on the pitch channel.
+
+    ``t`` (s), ``eta`` (m) and ``ramp`` (-) are the run's clock, probe elevation and wave-maker ramp;
+    ``a`` (m) the wave amplitude, ``f`` (Hz) its frequency; the rest as :func:`regular_run`.
+    """
     w = 2 * np.pi * f
     H = complex(model.rao(f))
     pitch = ramp * abs(H) * a * np.cos(w * t + np.angle(H))  # Re{H a e^{iωt}}
