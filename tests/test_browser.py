@@ -233,11 +233,13 @@ def test_probe_breakage_is_detected(lab):
     """Each detector fires on the notebook broken on purpose, so a clean report on a course notebook means
     something: the error cell, the ipywidgets error widget of a missing front-end module, the widget output that
     was not drawn, "Error displaying widget: model not found" of a view without a model (or its "Loading
-    widget..." placeholder still there after the grace time), and the console error."""
+    widget..." placeholder still there after the grace time), a Figure that reached the page only as its text repr,
+    and the console error."""
     _open_and_run(lab, lab.probe_paths["broken"])
     errors, failures, console = lab.error_outputs(), lab.render_failures(), lab.console.errors()
     lab.shot("probe-broken")
-    assert errors == ["cell 2: ValueError: probe: this cell fails on purpose"], errors
+    assert errors == ["cell 3: ValueError: probe: this cell fails on purpose"], errors
+    assert "output 2: a matplotlib figure shown as text '<Figure size 320x240 with 1 Axes>', not drawn" in failures
     assert "1 ipywidgets error widget(s) shown" in failures, failures
     assert any(f.startswith("2 widget outputs in the notebook but only 0 drawn") for f in failures), failures
     assert any(f.startswith(("output 1: 'Error displaying widget': Error displaying widget: model not found",

@@ -28,6 +28,10 @@ RENDER_FAILURES = (
     "Traceback (most recent call last)",  # a Python traceback printed to a stream (e.g. by a widget callback)
 )
 
+# A matplotlib Figure that reached the page only as its text repr: no image was drawn (no PNG formatter was
+# registered for Figure in that kernel, e.g. mfmlab.plotting was never imported and pyplot not used).
+FIGURE_AS_TEXT = re.compile(r"^<Figure size \d+x\d+ with \d+ Axes>$")
+
 # ipywidgets' placeholder while a view waits for its model; still there after LOADING_GRACE means it never came.
 LOADING = "Loading widget..."
 LOADING_GRACE = 5.0  # s
@@ -228,6 +232,8 @@ class LabPage:
                 break
             time.sleep(0.25)
         for i, text in enumerate(texts):
+            if FIGURE_AS_TEXT.match(text.strip()):
+                problems.append(f"output {i}: a matplotlib figure shown as text {text.strip()!r}, not drawn")
             if text.strip() == LOADING:
                 problems.append(f"output {i}: widget stuck at {LOADING!r} for {LOADING_GRACE:.0f} s (no model?)")
             for marker in RENDER_FAILURES:

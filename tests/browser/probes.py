@@ -3,8 +3,8 @@
 ``widget``    a FloatSlider "Rotor speed [rad/s]" (``continuous_update=False``) in an ``mfmlab-controls`` box that
               redraws an ``ipywidgets.Image`` of class ``mfmlab-figure`` (320 x 240 px: 4 x 3 in at 80 dpi).
               Its second cell shows a 3D ``FuncAnimation.to_jshtml()`` of 8 frames (180 x 180 px: 3 x 3 in at 60 dpi).
-``broken``    a widget whose front-end module does not exist, a widget view without a model, then a cell that
-              raises: every detector must fire.
+``broken``    a widget whose front-end module does not exist, a widget view without a model, a Figure that
+              reaches the page only as text, then a cell that raises: every detector must fire.
 ``dying``     a cell that ends the kernel process: the wait must stop with the "kernel died" dialog.
 """
 from __future__ import annotations
@@ -97,13 +97,21 @@ display({"application/vnd.jupyter.widget-view+json": {"model_id": "0" * 32, "ver
          "text/plain": "orphan widget view"}, raw=True)
 '''
 
+FIGURE_AS_TEXT = '''\
+from matplotlib.figure import Figure
+
+fig = Figure(figsize=(4, 3), dpi=80)  # no pyplot, no PNG formatter registered: the page gets only the text repr
+fig.add_subplot().plot([0, 1], [1, 0])
+fig
+'''
+
 BROKEN_CELL = 'raise ValueError("probe: this cell fails on purpose")\n'
 
 DYING = 'import os\nos._exit(1)  # the kernel process ends: JupyterLab says it died and restarts it\n'
 
 PROBES: dict[str, list[str]] = {
     "widget": [WIDGET, ANIMATION],
-    "broken": [BROKEN_WIDGET, ORPHAN_VIEW, BROKEN_CELL],
+    "broken": [BROKEN_WIDGET, ORPHAN_VIEW, FIGURE_AS_TEXT, BROKEN_CELL],
     "dying": [DYING],
 }
 
