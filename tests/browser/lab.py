@@ -163,6 +163,8 @@ class LabPage:
             self.page.evaluate("() => window.jupyterapp.restored.then(() => window.jupyterapp.shell.collapseLeft())")
             self._loaded = True
         else:
+            self.save_and_close()  # whatever an earlier (perhaps failed) check left open: one kernel at a time
+            self.console.clear()
             self.page.evaluate("(p) => window.jupyterapp.commands.execute('docmanager:open', "
                                "{path: p, factory: 'Notebook'})", path)
         state = self.wait_for(lambda s: s is not None and s["path"] == path and s["status"] == "idle",
@@ -206,12 +208,13 @@ class LabPage:
         return self.wait_for(done, timeout, "the kernel to finish", settle=3)
 
     def save_and_close(self) -> None:
-        """Save (into the server's temporary copy), shut the kernel down and close every tab."""
+        """Save every open notebook (into the server's temporary copy), shut its kernel down, close every tab."""
         self.page.evaluate("""async () => {
-            const app = window.jupyterapp; const nb = app.shell.currentWidget;
-            if (nb && nb.context) {
-                await nb.context.save();
-                if (nb.sessionContext) await nb.sessionContext.shutdown();
+            const app = window.jupyterapp;
+            for (const w of Array.from(app.shell.widgets('main'))) {
+                if (!w.context || !w.sessionContext) continue;
+                try { await w.context.save(); } catch (e) { console.warn('save failed', e); }
+                try { await w.sessionContext.shutdown(); } catch (e) { console.warn('shutdown failed', e); }
             }
             await app.commands.execute('application:close-all');
         }""")
