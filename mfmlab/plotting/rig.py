@@ -1,4 +1,6 @@
-"""Figures for the rig notebooks (13, 14); each function returns its matplotlib Figure (not pyplot-managed)."""
+"""Figures for the rig notebooks (13, 14); each function returns its matplotlib Figure (not pyplot-managed).
+
+Lives in :mod:`mfmlab.plotting`, whose import registers the PNG display of Figure in IPython."""
 from __future__ import annotations
 
 import numpy as np
