@@ -103,7 +103,8 @@ class _Worker:
 
     def _spawn(self) -> None:
         self.proc = subprocess.Popen([sys.executable, "-m", "mfmlab.grading.grade"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                                     stdout=subprocess.PIPE, text=True,
+                                     stderr=None if os.environ.get("MFMLAB_GRADE_DEBUG") else subprocess.DEVNULL,
                                      start_new_session=True)
         self.lines = queue.Queue()
         threading.Thread(target=self._pump, args=(self.proc, self.lines), daemon=True).start()

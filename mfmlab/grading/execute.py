@@ -25,7 +25,7 @@ from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
 from mfmlab.grading.sandbox import Sandbox
 
-__all__ = ["Event", "NotebookRun", "STATUS_ORDER", "MAX_MESSAGE_BYTES"]
+__all__ = ["Event", "NotebookRun", "close_client", "STATUS_ORDER", "MAX_MESSAGE_BYTES"]
 
 MAX_MESSAGE_BYTES = 64 * 2**20  # one kernel message; a bigger one is dropped by zmq
 MAX_RESTARTS = 3
@@ -47,6 +47,23 @@ class Event:
 
 
 FLOOD_FACTOR = 8  # output beyond FLOOD_FACTOR x the kept cap stops the cell
+
+
+def _context(kind: type) -> Any:
+    """A private zmq context: messages over ``MAX_MESSAGE_BYTES`` refused, sockets never linger."""
+    ctx = kind()
+    ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
+    ctx.setsockopt(zmq.LINGER, 0)
+    return ctx
+
+
+def close_client(kc: BlockingKernelClient) -> None:
+    """Stop a client's channels and destroy its context (a context left to the garbage collector
+    can block the process for ever in ``zmq_ctx_term``)."""
+    try:
+        kc.stop_channels()
+    finally:
+        kc.context.destroy(linger=0)
 
 
 class CappedClient(NotebookClient):
@@ -101,17 +118,18 @@ class NotebookRun:
         self.km: AsyncKernelManager | None = None
         self.client: CappedClient | None = None
         self.restarts = 0
+        self._ctx: zmq.Context | None = None
         self.output_bytes = 0
         self.truncated = False
         self.deadline = 0.0
 
     # -- kernel life cycle
     def _start(self) -> None:
-        ctx = zmq.asyncio.Context()
-        ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
+        ctx = self._ctx = _context(zmq.asyncio.Context)
         conn = self.sandbox.dir / "kernel.json"
+        ipc = {"ip": self.sandbox.ipc_prefix} if self.sandbox.transport == "ipc" else {}
         self.km = AsyncKernelManager(kernel_name="mfmlab-sandbox", context=ctx, connection_file=str(conn),
-                                     transport=self.sandbox.transport,
+                                     transport=self.sandbox.transport, **ipc,
                                      kernel_spec_manager=self.sandbox.kernel_spec_manager(conn))
         remaining = lambda cell: int(max(1, min(self.limits.cell_timeout_s, self.deadline - time.monotonic())))  # noqa: E731
         self.client = CappedClient(
@@ -132,6 +150,9 @@ class NotebookRun:
             except Exception:  # noqa: BLE001 - the kernel may already be gone
                 pass
         self.sandbox.kill_all()
+        if self._ctx is not None:  # never leave a context to the garbage collector: its term() can block
+            self._ctx.destroy(linger=0)
+            self._ctx = None
         self.client = None
 
     def alive(self) -> bool:
@@ -152,14 +173,13 @@ class NotebookRun:
                     return True
             return False
         finally:
-            kc.stop_channels()
+            close_client(kc)
 
     def blocking_client(self) -> BlockingKernelClient:
-        """A new blocking client on the running kernel (messages capped at ``MAX_MESSAGE_BYTES``)."""
+        """A new blocking client on the running kernel (messages capped at ``MAX_MESSAGE_BYTES``);
+        close it with ``close_client``."""
         assert self.km is not None
-        ctx = zmq.Context()
-        ctx.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
-        kc = BlockingKernelClient(context=ctx)
+        kc = BlockingKernelClient(context=_context(zmq.Context))
         kc.load_connection_info(self.km.get_connection_info())
         kc.start_channels()
         return kc

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import faulthandler
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -54,7 +56,7 @@ def grade_submission(task: dict[str, Any]) -> dict[str, Any]:
     """Grade one submission described by ``task`` (see ``mfmlab.grading.batch``); returns a result dict."""
     import nbformat
 
-    from mfmlab.grading.execute import NotebookRun
+    from mfmlab.grading.execute import NotebookRun, close_client
     from mfmlab.grading.remote import RemoteNamespace
 
     t0 = time.monotonic()
@@ -75,7 +77,7 @@ def grade_submission(task: dict[str, Any]) -> dict[str, Any]:
             ns = RemoteNamespace(kc, _SyncKM(run), call_timeout=limits.call_timeout_s)
             outcomes = [o.to_dict() for o in run_tests(specs, ns, timeout_s=limits.call_timeout_s + 10)]
         finally:
-            kc.stop_channels()
+            close_client(kc)
         return _result(task, run.status(), outcomes, run.notes(), t0, box.isolation)
     finally:
         run.close()
@@ -144,6 +146,7 @@ def main(argv: list[str]) -> int:
     costs seconds, so one worker grades many submissions, one after another."""
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
+    faulthandler.register(signal.SIGUSR1, file=sys.stderr)  # `kill -USR1 PID` prints where a worker is
     out = os.fdopen(os.dup(1), "w")
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)  # nothing else may write into the result channel
     for line in sys.stdin:

@@ -29,6 +29,7 @@ __all__ = ["Limits", "Sandbox", "UidLease", "UID_BASE", "UID_COUNT", "kill_uid",
 
 UID_BASE = 61000  # first uid used for sandboxed kernels (uids that belong to an account are skipped)
 UID_COUNT = 1000  # size of the uid pool
+IPC_DIR = Path("/run/mfmlab-grade")  # short symlinks to sandboxes: unix socket paths must stay < 108 bytes
 LEASE_DIR = Path("/run/mfmlab-grade-uids")  # one lock file per uid; fixed, so every grader on the machine shares it
 KERNEL_NAME = "mfmlab-sandbox"
 
@@ -207,6 +208,16 @@ class Sandbox:
             self.hide.append(str(Path.home()))
         self.isolation = "uid+mount+network-namespace" if self.root_mode else "limits-only"
         self.transport = "ipc" if self.root_mode else "tcp"  # no network inside the sandbox: unix sockets
+        self.ipc_link: Path | None = None
+        if self.root_mode:
+            IPC_DIR.mkdir(mode=0o711, exist_ok=True)
+            self.ipc_link = IPC_DIR / self.dir.name
+            self.ipc_link.symlink_to(self.dir)
+
+    @property
+    def ipc_prefix(self) -> str:
+        """Path prefix of the kernel's unix sockets (through the short link), or "" for tcp."""
+        return str(self.ipc_link / "k") if self.ipc_link is not None else ""
 
     # -- files
     def copy_in(self, notebook: Path) -> Path:
@@ -267,5 +278,7 @@ class Sandbox:
     def cleanup(self) -> None:
         """Kill everything, then remove the copy and the kernel spec."""
         self.kill_all()
+        if self.ipc_link is not None:
+            self.ipc_link.unlink(missing_ok=True)
         shutil.rmtree(self.dir, ignore_errors=True)
         shutil.rmtree(self.spec_dir, ignore_errors=True)
