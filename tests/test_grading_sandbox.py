@@ -5,7 +5,6 @@ process checks each value against the configured `Limits` exactly.
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import nbformat
