@@ -58,7 +58,7 @@ def main() -> int:
 
     print(f"notebook        : {args.notebook.relative_to(ROOT) if args.notebook.is_relative_to(ROOT) else args.notebook}")
     print(f"submissions     : {args.n} ({ok} graded ok), isolation: "
-          f"{'uid + mount namespace' if isolation_available() else 'limits only (not root)'}")
+          f"{'uid + mount + network namespace' if isolation_available() else 'limits only (not root)'}")
     print(f"mfmlab grade    : {t_grade:7.1f} s total, {t_grade / args.n:6.2f} s per submission (--jobs {args.jobs})")
     print(f"nbconvert serial: {t_nbc:7.1f} s total, {t_nbc / args.n:6.2f} s per notebook")
     print(f"ratio grade / nbconvert (wall clock): {t_grade / t_nbc:.2f}")
