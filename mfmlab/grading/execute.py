@@ -32,6 +32,7 @@ MAX_RESTARTS = 3
 #: Submission statuses, worst first (the worst event of a run names its status).
 STATUS_ORDER = ("memory", "killed", "timeout", "error", "ok")
 _KIND_STATUS = {"stuck": "timeout", "flood": "error"}  # internal event kinds -> statuses
+SKIP_ON_REPLAY = ("killed", "stuck", "memory", "flood", "timeout")  # cells not re-run in a fresh kernel
 
 
 @dataclasses.dataclass
@@ -193,17 +194,19 @@ class NotebookRun:
             broken_at = self._run_cells()
             if broken_at is None:
                 return
-            self._stop()
             if self.restarts >= MAX_RESTARTS or time.monotonic() >= self.deadline:
-                self._start()  # an empty kernel, so tests report "not defined" rather than crash
+                if not self.alive():  # an empty kernel, so tests say "not defined" instead of failing to connect
+                    self._stop()
+                    self._start()
                 return
+            self._stop()
             self.restarts += 1
 
     def _run_cells(self) -> int | None:
         """Run the cells not yet known to be bad; the index of a cell that broke the kernel, or None."""
         assert self.client is not None
         for i, cell in enumerate(self.nb.cells):
-            if cell.cell_type != "code" or i in self.events and self.events[i].kind in ("killed", "stuck", "memory", "flood"):
+            if cell.cell_type != "code" or i in self.events and self.events[i].kind in SKIP_ON_REPLAY:
                 continue
             if time.monotonic() >= self.deadline:
                 self._record(Event(i, "timeout", f"not run: the notebook's {self.limits.timeout_s:g} s budget is used up"))
