@@ -54,6 +54,20 @@ def test_console_script_grades_a_zip(course):
     assert "not answered yet" in (course / "feedback" / "bob.txt").read_text()
 
 
+def test_gradebook_quotes_formulas_and_feedback_names_are_safe(tmp_path):
+    """A student folder or note starting with '=' cannot become a spreadsheet formula, and an odd
+    folder name gives a plain feedback file name."""
+    from mfmlab.grading.batch import write_feedback, write_gradebook
+
+    rows = [{"student": "=HYPERLINK(1)", "notebook": "00-welcome", "status": "error", "seconds": 1.0,
+             "notes": ["=cmd|' /C calc'!A0"], "outcomes": [{"question": "q1", "name": "t", "points": 1.0,
+                                                            "earned": 0.0, "status": "fail", "message": "m", "hint": ""}]}]
+    write_gradebook(rows, tmp_path / "gb.csv")
+    row = next(csv.DictReader((tmp_path / "gb.csv").open()))
+    assert row["student"] == "'=HYPERLINK(1)" and row["notes"].startswith("'=")
+    assert [p.name for p in write_feedback(rows, tmp_path / "fb")] == ["_HYPERLINK_1_.txt"]
+
+
 def test_unsafe_zip_is_refused(tmp_path):
     archive = tmp_path / "evil.zip"
     with zipfile.ZipFile(archive, "w") as zf:

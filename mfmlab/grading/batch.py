@@ -68,9 +68,9 @@ def find_submissions(root: Path, notebooks: list[str]) -> list[dict[str, Any]]:
         raise ValueError(f"grade: submissions folder {root} does not exist")
     found = []
     for sdir in sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith((".", "__MACOSX"))):
-        if not STUDENT_NAME.match(sdir.name):
-            raise ValueError(f"grade: student folder {sdir.name!r} in {root}: use a login made of letters, "
-                             "digits and . _ @ + - (at most 100 characters)")
+        if len(sdir.name) > 200 or any(ord(ch) < 32 for ch in sdir.name):
+            raise ValueError(f"grade: student folder {sdir.name!r} in {root}: rename it to the student's login "
+                             "(at most 200 characters, no control characters)")
         for nb in notebooks:
             path = sdir / f"{nb}.ipynb"
             found.append({"student": sdir.name, "notebook": nb, "path": str(path) if path.is_file() else None})
@@ -269,7 +269,7 @@ def write_gradebook(results: list[dict[str, Any]], path: Path) -> list[str]:
         for r in results:
             per = {q: sum(o["earned"] for o in r["outcomes"] if o["question"] == q) for q in questions}
             asked = {o["question"] for o in r["outcomes"]}
-            w.writerow([r["student"], r["notebook"], r["status"],
+            w.writerow([_cell(r["student"]), r["notebook"], r["status"],
                         *(_fmt(per[q]) if q in asked else "" for q in questions),
                         _fmt(sum(o["earned"] for o in r["outcomes"])), _fmt(sum(o["points"] for o in r["outcomes"])),
                         f"{r['seconds']:.1f}", _cell("; ".join(r["notes"]))])
