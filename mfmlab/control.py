@@ -19,12 +19,12 @@ Each law packs itself for the compiled integrator with ``packed() -> (kind, para
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from mfmlab.gyro import dynamics as _dyn
+from mfmlab.validation import finite
 
 __all__ = [
     "GimbalLaw", "Sinusoid", "PiecewiseRate", "Hold", "RollRateFeedback",
@@ -34,17 +34,6 @@ __all__ = [
 PRECESSION_RATE = 2.87  # rad/s, gimbal precession rate of the rig programs (section 9.2.2)
 SERVO_RATE = 6.43  # rad/s, servo angular velocity (section 9.2.2)
 GEAR_RATIO = SERVO_RATE / PRECESSION_RATE  # servo turns per gimbal turn (≈ 2.24, section 9.2.2)
-
-
-def _finite(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if positive and v <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {v}")
-    if nonneg and v < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {v}")
-    return v
 
 
 class GimbalLaw:
@@ -95,9 +84,9 @@ class Sinusoid(GimbalLaw):
     phase: float = 0.0  # rad
 
     def __init__(self, *, amplitude: float = 0.3, period: float = 1.0, phase: float = 0.0) -> None:
-        object.__setattr__(self, "amplitude", _finite("amplitude", amplitude))
-        object.__setattr__(self, "period_s", _finite("period", period, positive=True))
-        object.__setattr__(self, "phase", _finite("phase", phase))
+        object.__setattr__(self, "amplitude", finite("amplitude", amplitude))
+        object.__setattr__(self, "period_s", finite("period", period, positive=True))
+        object.__setattr__(self, "phase", finite("phase", phase))
 
     def packed(self) -> tuple[int, np.ndarray]:
         return _dyn.LAW_SINE, np.array([self.amplitude, self.period_s, self.phase])
@@ -125,13 +114,13 @@ class PiecewiseRate(GimbalLaw):
     """
 
     def __init__(self, segments, *, repeat: bool = False, phi0: float = 0.0) -> None:
-        segs = [(_finite(f"segments[{i}] duration", d, positive=True), _finite(f"segments[{i}] rate", r))
+        segs = [(finite(f"segments[{i}] duration", d, positive=True), finite(f"segments[{i}] rate", r))
                 for i, (d, r) in enumerate(segments)]
         if not segs:
             raise ValueError("segments must hold at least one (duration, rate) pair")
         self.segments = segs
         self.repeat = bool(repeat)
-        self.phi0 = _finite("phi0", phi0)
+        self.phi0 = finite("phi0", phi0)
         starts, phis, t, p = [], [], 0.0, self.phi0
         for d, r in segs:
             starts.append(t)
@@ -195,9 +184,9 @@ class Hold(GimbalLaw):
     t0: float = 0.0  # s
 
     def __init__(self, *, phi: float = 0.0, phi_dot: float = 0.0, t0: float = 0.0) -> None:
-        object.__setattr__(self, "phi0", _finite("phi", phi))
-        object.__setattr__(self, "rate", _finite("phi_dot", phi_dot))
-        object.__setattr__(self, "t0", _finite("t0", t0))
+        object.__setattr__(self, "phi0", finite("phi", phi))
+        object.__setattr__(self, "rate", finite("phi_dot", phi_dot))
+        object.__setattr__(self, "t0", finite("t0", t0))
 
     def packed(self) -> tuple[int, np.ndarray]:
         return _dyn.LAW_RAMP, np.array([self.phi0, self.rate, self.t0])
@@ -230,11 +219,11 @@ class RollRateFeedback(GimbalLaw):
 
     def __init__(self, *, gain: float = 1.0, centring: float = 0.0, rate_limit: float = PRECESSION_RATE,
                  angle_limit: float = 1.0, servo_tau: float = 0.02) -> None:
-        object.__setattr__(self, "gain", _finite("gain", gain))
-        object.__setattr__(self, "centring", _finite("centring", centring, nonneg=True))
-        object.__setattr__(self, "rate_limit", _finite("rate_limit", rate_limit, positive=True))
-        object.__setattr__(self, "angle_limit", _finite("angle_limit", angle_limit, positive=True))
-        object.__setattr__(self, "servo_tau", _finite("servo_tau", servo_tau, positive=True))
+        object.__setattr__(self, "gain", finite("gain", gain))
+        object.__setattr__(self, "centring", finite("centring", centring, nonneg=True))
+        object.__setattr__(self, "rate_limit", finite("rate_limit", rate_limit, positive=True))
+        object.__setattr__(self, "angle_limit", finite("angle_limit", angle_limit, positive=True))
+        object.__setattr__(self, "servo_tau", finite("servo_tau", servo_tau, positive=True))
 
     def packed(self) -> tuple[int, np.ndarray]:
         return _dyn.LAW_FEEDBACK, np.array([self.gain, self.centring, self.rate_limit,

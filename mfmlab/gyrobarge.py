@@ -30,6 +30,7 @@ from mfmlab.gyro import dynamics as dyn
 from mfmlab.gyro import integrator as integ
 from mfmlab.gyro.run import Run, SimulationDiverged, build_df, diverged_message, isclose_multiple
 from mfmlab.seakeeping import IrregularWaves, RegularWaves, Seakeeping
+from mfmlab.validation import finite, finite_array
 
 __all__ = ["GyroBarge", "Run", "SimulationDiverged", "THESIS"]
 
@@ -47,29 +48,6 @@ THESIS = {
 #: of the centre line, 0.2 m above G, model scale; mass of one gyro with gimbal and crib
 GYRO_OFFSETS_MODEL = ((0.0, 0.1, 0.2), (0.0, -0.1, 0.2))  # m
 GYRO_MASS_MODEL = 0.5  # kg (assumed)
-
-
-def _finite_array(name: str, value, shape) -> np.ndarray:
-    a = np.asarray(value, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite (no NaN/inf), got {a.tolist()}")
-    return a
-
-
-def _finite(name: str, value, *, positive: bool = False, nonneg: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if positive and v <= 0:
-        raise ValueError(f"{name} must be > 0, got {v}")
-    if nonneg and v < 0:
-        raise ValueError(f"{name} must be >= 0, got {v}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -109,20 +87,20 @@ class GyroBarge:
     seakeeping: Seakeeping | None = None
 
     def __post_init__(self) -> None:
-        J = _finite_array("barge_inertia", self.barge_inertia, (3, 3))
+        J = finite_array("barge_inertia", self.barge_inertia, (3, 3))
         if not np.allclose(J, J.T) or np.any(np.linalg.eigvalsh(J) <= 0):
             raise ValueError(f"barge_inertia must be symmetric positive definite (kg·m²), got {J.tolist()}")
-        g = _finite_array("gimbal_inertia", self.gimbal_inertia, (3,))
+        g = finite_array("gimbal_inertia", self.gimbal_inertia, (3,))
         if np.any(g < 0):
             raise ValueError(f"gimbal_inertia must be >= 0 kg·m², got {g.tolist()}")
-        a, c = (_finite("rotor_inertia[0] (transverse)", self.rotor_inertia[0], nonneg=True),
-                _finite("rotor_inertia[1] (axial)", self.rotor_inertia[1], nonneg=True))
+        a, c = (finite("rotor_inertia[0] (transverse)", self.rotor_inertia[0], nonneg=True),
+                finite("rotor_inertia[1] (axial)", self.rotor_inertia[1], nonneg=True))
         object.__setattr__(self, "barge_inertia", J)
         object.__setattr__(self, "gimbal_inertia", g)
         object.__setattr__(self, "rotor_inertia", (a, c))
-        object.__setattr__(self, "rotor_speed", _finite("rotor_speed", self.rotor_speed))
-        object.__setattr__(self, "gyro_mass", _finite("gyro_mass", self.gyro_mass, nonneg=True))
-        object.__setattr__(self, "gyro_offsets", _finite_array("gyro_offsets", self.gyro_offsets, (2, 3)))
+        object.__setattr__(self, "rotor_speed", finite("rotor_speed", self.rotor_speed))
+        object.__setattr__(self, "gyro_mass", finite("gyro_mass", self.gyro_mass, nonneg=True))
+        object.__setattr__(self, "gyro_offsets", finite_array("gyro_offsets", self.gyro_offsets, (2, 3)))
         if not isinstance(self.law, control.GimbalLaw):
             raise ValueError(f"law must be a mfmlab.control.GimbalLaw, got {type(self.law).__name__}")
 
@@ -146,8 +124,8 @@ class GyroBarge:
         law : GimbalLaw, optional (replaces the sinusoid)
         """
         if law is None:
-            law = control.Sinusoid(amplitude=_finite("amplitude", amplitude),
-                                   period=_finite("period", period, positive=True))
+            law = control.Sinusoid(amplitude=finite("amplitude", amplitude),
+                                   period=finite("period", period, positive=True))
         jg, c = THESIS["gimbal_inertia"], THESIS["rotor_inertia"]
         return cls(barge_inertia=np.diag(THESIS["barge_inertia"]), gimbal_inertia=np.full(3, jg),
                    rotor_inertia=(c / 2.0, c), rotor_speed=rotor_speed, law=law)
@@ -175,9 +153,9 @@ class GyroBarge:
         scale : "model" | "full"
         waves : RegularWaves | IrregularWaves | None (calm water)
         """
-        kw = {} if damping_ratio is None else {"damping_ratio": _finite("damping_ratio", damping_ratio, nonneg=True)}
+        kw = {} if damping_ratio is None else {"damping_ratio": finite("damping_ratio", damping_ratio, nonneg=True)}
         sk = Seakeeping.from_loading_condition(lc, scale=scale, waves=waves,
-                                               quadratic_damping=_finite("quadratic_damping", quadratic_damping, nonneg=True), **kw)
+                                               quadratic_damping=finite("quadratic_damping", quadratic_damping, nonneg=True), **kw)
         base = cls.from_thesis()
         full = scale == "full"
         inertia_f = LAMBDA**5 * 1025.0 / 1000.0 if full else 1.0
@@ -300,8 +278,8 @@ class GyroBarge:
 
     # --- simulation ----------------------------------------------------------------------
     def _check_times(self, t_end, dt, out_dt, method):
-        t_end = _finite("t_end", t_end, positive=True)
-        dt = _finite("dt", dt, positive=True)
+        t_end = finite("t_end", t_end, positive=True)
+        dt = finite("dt", dt, positive=True)
         per = self.law.period()
         if per is not None and dt >= per:
             raise ValueError(f"dt = {dt:g} s must be smaller than the precession period {per:g} s")
@@ -309,7 +287,7 @@ class GyroBarge:
             raise ValueError(f"dt = {dt:g} s must not exceed t_end = {t_end:g} s")
         if out_dt is None:
             out_dt = dt
-        out_dt = _finite("out_dt", out_dt, positive=True)
+        out_dt = finite("out_dt", out_dt, positive=True)
         if method == "rk4" and not isclose_multiple(out_dt, dt):
             raise ValueError(f"out_dt = {out_dt:g} s must be an integer multiple of dt = {dt:g} s")
         if not isclose_multiple(t_end, out_dt):
@@ -355,12 +333,12 @@ class GyroBarge:
         if model is None:
             model = "full" if self.seakeeping is not None else "reduced"
         t_end, dt, out_dt = self._check_times(t_end, dt, out_dt, method)
-        w0 = _finite_array("omega0", omega0, (3,))
-        att = _finite_array("attitude0", attitude0, (3,))
+        w0 = finite_array("omega0", omega0, (3,))
+        att = finite_array("attitude0", attitude0, (3,))
         R0 = np.ascontiguousarray(from_euler_zyx(*att))
-        phi0 = _finite("phi0", phi0)
-        phi_dot0 = _finite("phi_dot0", phi_dot0)
-        max_rate = _finite("max_rate", max_rate, positive=True)
+        phi0 = finite("phi0", phi0)
+        phi_dot0 = finite("phi_dot0", phi_dot0)
+        max_rate = finite("max_rate", max_rate, positive=True)
         P = self.pack(model)
         kind, lp = self.law.packed()
         if method == "rk4":

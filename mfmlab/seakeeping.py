@@ -39,24 +39,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mfmlab.hydro.scaling import G, LAMBDA, RHO_FULL, RHO_MODEL  # eq 83; densities: docs/conventions.md
+from mfmlab.validation import finite
+
 __all__ = ["Seakeeping", "RegularWaves", "IrregularWaves", "DECAY_DAMPING_RATIO", "G"]
 
-G = 9.81  # m/s^2
-LAMBDA = 27.0  # -, eq 83
-RHO_FULL = 1025.0  # kg/m^3 (docs/conventions.md)
-RHO_MODEL = 1000.0  # kg/m^3
 _T16_MODEL = 0.845  # s, Table 3 test 16 natural roll period, LC0 model scale
 _B16 = -0.724  # 1/s (our reading), Table 3 test 16 "coefficient of dampening"
 _WD16 = 2.0 * math.pi / _T16_MODEL  # rad/s, damped frequency of the fitted cosine (Table 3 test 16)
 # ζ = −σ/ω_n, ω_n = √(ω_d² + σ²): ≈ 0.0969, Table 3 test 16 read as σ = −0.724 1/s (as mfmlab.hydro.decay)
 DECAY_DAMPING_RATIO = -_B16 / math.hypot(_WD16, _B16)
-
-
-def _pos(name: str, v: float) -> float:
-    v = float(v)
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -77,7 +69,7 @@ class RegularWaves:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.amplitude) and self.amplitude >= 0):
             raise ValueError(f"amplitude must be >= 0 m, got {self.amplitude!r}")
-        _pos("period", self.period)
+        finite("period", self.period, positive=True)
 
     def components(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(amplitudes m, angular frequencies rad/s, phases rad) of the wave elevation."""
@@ -106,9 +98,9 @@ class IrregularWaves:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        _pos("hs", self.hs)
-        _pos("tp", self.tp)
-        _pos("gamma", self.gamma)
+        finite("hs", self.hs, positive=True)
+        finite("tp", self.tp, positive=True)
+        finite("gamma", self.gamma, positive=True)
         if self.n_components < 1:
             raise ValueError(f"n_components must be >= 1, got {self.n_components}")
 

@@ -26,13 +26,13 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, signal
 
+from mfmlab.hydro.scaling import G  # m/s^2
+
 __all__ = [
     "pierson_moskowitz", "jonswap", "spectral_moment", "hs_from_spectrum", "tp_from_spectrum",
     "tz_from_spectrum", "response_spectrum", "record_spectrum", "significant_value",
     "highest_third_mean", "periodogram", "synthesize", "fit_jonswap", "to_omega_spectrum", "motion_statistics",
 ]
-
-G = 9.81  # m/s^2
 
 
 def pierson_moskowitz(f, *, hs: float, tp: float) -> np.ndarray:
