@@ -104,6 +104,7 @@ def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat
         "sys-exit": (_with_cell("import sys\nsys.exit(3)"), {"error"}, FULL),
         "os-exit": (_with_cell("import os\nos._exit(0)"), {"killed"}, FULL),
         "kill-9": (_with_cell("import os, signal\nos.kill(os.getpid(), signal.SIGKILL)"), {"killed"}, FULL),
+        "segfault": (_with_cell("import ctypes\nctypes.string_at(0)"), {"killed"}, FULL),
         "memory-bomb": (_with_cell("import numpy as np\nblocks = []\nwhile True:\n    blocks.append(np.empty(2**26))"),
                         {"memory"}, FULL),
         "fork-bomb": (_with_cell("import os\nfor _ in range(10**6):\n    try:\n        if os.fork() == 0:\n"
@@ -183,7 +184,7 @@ def test_batch_grades_every_submission(batch):
 
 
 @pytest.mark.parametrize("student", ["honest-full", "honest-zero", "infinite-loop", "sleep-forever",
-                                     "deaf-to-interrupt", "sys-exit", "os-exit", "kill-9", "memory-bomb",
+                                     "deaf-to-interrupt", "sys-exit", "os-exit", "kill-9", "segfault", "memory-bomb",
                                      "fork-bomb", "vandal", "peeker", "cheater", "output-flood", "chatty",
                                      "one-huge-print", "hanging-answer"])
 def test_status_and_honest_points(batch, student):
