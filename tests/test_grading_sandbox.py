@@ -90,3 +90,28 @@ def test_probe(ns):
     out = res["outcomes"][0]
     assert out["status"] == "pass", out["message"]
     assert res["isolation"] == "uid+mount+network-namespace"
+
+
+def test_jail_puts_back_needed_folders_under_tmp_and_hides_the_rest(tmp_path):
+    """A checkout under /tmp (as in CI) stays readable inside the jail while its `solutions/`
+    and everything else in /tmp are gone; run through `python -m mfmlab.grading.jail` directly."""
+    import json
+    import subprocess
+    import sys
+
+    checkout, box = tmp_path / "checkout", tmp_path / "box"
+    (checkout / "solutions").mkdir(parents=True)
+    (checkout / "code.txt").write_text("needed")
+    (checkout / "solutions" / "answer.txt").write_text("secret")
+    (tmp_path / "other.txt").write_text("not needed")
+    box.mkdir()
+    for p in (tmp_path, checkout, box):
+        p.chmod(0o755)
+    cfg = {"sandbox": str(box), "uid": UID_BASE + UID_COUNT - 1, "gid": UID_BASE + UID_COUNT - 1,
+           "hide": [str(checkout / "solutions")], "expose": [str(checkout)], "limits": {}, "env": {"PATH": "/usr/bin:/bin"},
+           "isolate": True, "network": False}
+    script = (f"cat {checkout}/code.txt; echo; ls -A {checkout}/solutions | wc -l; "
+              f"test -e {tmp_path}/other.txt && echo visible || echo gone")
+    out = subprocess.run([sys.executable, "-m", "mfmlab.grading.jail", json.dumps(cfg), "--", "/bin/sh", "-c", script],
+                         capture_output=True, text=True, timeout=60)
+    assert out.stdout.split() == ["needed", "0", "gone"], out.stdout + out.stderr

@@ -51,9 +51,10 @@ def _under(path: str, folder: str) -> bool:
 def isolate_files(sandbox: str, hide: list[str], scratch_mb: int, expose: list[str]) -> str:
     """Private mount namespace as described above; returns the sandbox path inside it.
 
-    ``expose`` lists folders the kernel needs (the Python installation, the venv) that may lie
-    under a hidden folder (e.g. a pyenv Python in root's home): they are bind-mounted back into
-    the empty tmpfs that hides their parent, and nothing else of it is visible.
+    ``expose`` lists folders the kernel needs (the Python installation, the venv, the checkout)
+    that may lie under a hidden folder (e.g. a pyenv Python in root's home) or under a scratch
+    folder (a checkout in /tmp): they are bind-mounted back into the empty tmpfs that covers them,
+    and nothing else of it is visible (hidden folders inside them are covered afterwards).
     """
     _check(_libc.unshare(CLONE_NEWNS), "unshare(CLONE_NEWNS)")
     _mount(None, "/", None, MS_REC | MS_PRIVATE, None)
@@ -68,6 +69,10 @@ def isolate_files(sandbox: str, hide: list[str], scratch_mb: int, expose: list[s
         os.makedirs(sandbox, mode=0o755)
         _mount(f"/proc/self/fd/{fd}", sandbox, None, MS_BIND, None)
     os.close(fd)
+    for e in sorted(keep, key=len):  # needed folders under a scratch dir (e.g. a checkout in /tmp): put back
+        if any(_under(e, d) for d in SCRATCH) and not os.path.isdir(e):
+            os.makedirs(e, mode=0o755)
+            _mount(f"/proc/self/fd/{keep[e]}", e, None, MS_BIND | MS_REC, None)
     for p in hide:
         if _under(sandbox, p):  # an ancestor of the copy (the work folder): its other entries are 0700 anyway
             continue
