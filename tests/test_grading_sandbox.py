@@ -11,7 +11,7 @@ import nbformat
 import pytest
 
 from mfmlab.grading.grade import grade_notebook
-from mfmlab.grading.sandbox import UID_BASE, UID_COUNT, Limits, isolation_available
+from mfmlab.grading.sandbox import UID_BASE, UID_COUNT, Limits, Sandbox, isolation_available
 
 pytestmark = pytest.mark.skipif(not isolation_available(),
                                 reason="the sandbox probe needs root on Linux (separate uid, mount namespace)")
@@ -60,6 +60,8 @@ def test_kernel_runs_unprivileged_limited_and_blind(tmp_path, monkeypatch):
     nb.cells.append(nbformat.v4.new_code_cell(PROBE))
     nbformat.write(nb, sub / "probe.ipynb")
     hidden = [str(tests), str(sub), str(Path.home()), str(root / "solutions")]
+    # a checkout or venv that itself lives under /tmp (a CI clone) is put back, read-only; nothing else is
+    put_back = sorted({Path(e).parts[2] for e in Sandbox.expose() if Path(e).parts[1:2] == ("tmp",)})
     (tests / "probe.py").write_text(f'''
 from mfmlab.grading import test
 @test("q1", points=1)
@@ -74,8 +76,9 @@ def test_probe(ns):
     bad += [(k, p[k], v) for k, v in want.items() if p[k] != v]
     if p["big_file"] != "OSError":
         bad.append(("fsize", p["big_file"]))
-    # /tmp is a fresh tmpfs: the copy (at /tmp/sandbox and at its real path) and nothing else
-    if "sandbox" not in p["tmp"] or len(p["tmp"]) != 2 or [len(v) for v in p["work"].values()] != [1]:
+    # /tmp is a fresh tmpfs: the copy (at /tmp/sandbox and at its real path), the put-back checkout, nothing else
+    own = [d for d in p["tmp"] if d not in {put_back!r}]
+    if "sandbox" not in own or len(own) != 2 or [len(p["work"][d]) for d in own if d != "sandbox"] != [1]:
         bad.append(("tmp", p["tmp"], p["work"]))
     bad += [("visible", k) for k, v in p["visible"].items() if v]
     import errno
