@@ -44,7 +44,7 @@ bench: setup helpers
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 assign: setup
-	$(VENV)/bin/mfmlab assign solutions/ --out exercises/
+	$(VENV)/bin/mfmlab assign solutions/ --out exercises/ --tests-out build/tests/
 
 clean:
 	rm -rf $(VENV) .pytest_cache build
