@@ -24,6 +24,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mfmlab.validation import finite_array
+
 __all__ = [
     "ROTATION_TOL",
     "skew", "unskew", "rot_x", "rot_y", "rot_z",
@@ -43,15 +45,6 @@ def _vec3(w, name: str) -> np.ndarray:
         raise ValueError(f"{name} must be a 3-vector, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains NaN or inf: {a}")
-    return a
-
-
-def _mat(M, shape: tuple[int, int], name: str) -> np.ndarray:
-    a = np.asarray(M, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or inf")
     return a
 
 
@@ -82,7 +75,7 @@ def unskew(S: ArrayLike) -> np.ndarray:
         Skew-symmetric matrix. Only its antisymmetric part (S − Sᵀ)/2 is used, so a matrix that is
         skew up to round-off is accepted; a matrix far from skew raises ``ValueError``.
     """
-    S = _mat(S, (3, 3), "S")
+    S = finite_array("S", S, (3, 3))
     scale = max(1.0, float(np.abs(S).max()))
     if np.abs(S + S.T).max() > 1e-8 * scale:
         raise ValueError(f"S is not skew-symmetric (max |S + Sᵀ| = {np.abs(S + S.T).max():.3g}); "
@@ -125,7 +118,7 @@ def check_rotation(R: ArrayLike, name: str = "R", *, tol: float = ROTATION_TOL) 
         enough for matrices built by products of a few thousand exact rotations, tight enough to
         reject any real mistake (a swapped sign, a degree-for-radian slip, a missing transpose).
     """
-    R = _mat(R, (3, 3), name)
+    R = finite_array(name, R, (3, 3))
     err = float(np.abs(R.T @ R - np.eye(3)).max())
     if err > tol:
         raise ValueError(f"{name} is not orthonormal: max |{name}ᵀ{name} − I| = {err:.3g} > {tol:g}; "
@@ -159,7 +152,7 @@ def frame(R: ArrayLike, x: ArrayLike) -> np.ndarray:
 
 
 def _check_frame(E, name: str) -> np.ndarray:
-    E = _mat(E, (4, 4), name)
+    E = finite_array(name, E, (4, 4))
     if np.abs(E[3] - [0.0, 0.0, 0.0, 1.0]).max() > 1e-12:
         raise ValueError(f"{name} is not a frame connection matrix: its last row is {E[3]}, "
                          "it must be [0, 0, 0, 1] (eq 6)")
@@ -198,7 +191,7 @@ def omega(E: ArrayLike, E_dot: ArrayLike) -> np.ndarray:
     numpy.ndarray, shape (4, 4)
         ω̂ (rad/s) in the upper left block, Rᵀẋ (m/s) in the upper right column.
     """
-    Ed = _mat(E_dot, (4, 4), "E_dot")
+    Ed = finite_array("E_dot", E_dot, (4, 4))
     if np.abs(Ed[3]).max() > 1e-12:
         raise ValueError(f"E_dot must have a zero last row (eq 11), got {Ed[3]}")
     return inverse(E) @ Ed  # Ω = E⁻¹Ė (eq 13)
