@@ -34,3 +34,11 @@ def error_outputs(nb: nbformat.NotebookNode) -> list[str]:
             if out.get("output_type") == "error":
                 errs.append(f"cell {i}: {out.get('ename')}: {out.get('evalue')}")
     return errs
+
+
+def assert_ran_cleanly(nb: nbformat.NotebookNode, path: Path) -> None:
+    """Every code cell of an executed notebook ran (has an execution count) and none produced an error."""
+    skipped = [i for i, c in enumerate(nb.cells) if c.cell_type == "code" and c.source.strip() and c.get("execution_count") is None]
+    assert not skipped, f"{path.name}: code cells {skipped} never ran"
+    errors = error_outputs(nb)
+    assert not errors, f"{path.name}: error outputs: {errors}"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from notebook_runner import execute_notebook
+from notebook_runner import assert_ran_cleanly, execute_notebook
 
 ROOT = Path(__file__).resolve().parents[1]
 COURSE = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -41,4 +41,5 @@ def test_course_has_the_notebook_map():
 @pytest.mark.notebook
 @pytest.mark.parametrize("path", COURSE + SOLUTIONS, ids=_ids(COURSE + SOLUTIONS))
 def test_notebook_executes_headless(path: Path):
-    execute_notebook(path)
+    """Top to bottom in a fresh kernel (nbclient, Agg, MFMLAB_SHORT=1): every cell runs, none errors."""
+    assert_ran_cleanly(execute_notebook(path), path)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from mfmlab.rig import simavr
-from notebook_runner import execute_notebook
+from notebook_runner import assert_ran_cleanly, execute_notebook
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = [ROOT / "notebooks" / "13-gyro-rig.ipynb", ROOT / "notebooks" / "14-closing-the-loop.ipynb"]
@@ -28,6 +28,7 @@ def test_rig_notebook_runs_on_simavr(path, monkeypatch):
         pytest.skip(reason)
     monkeypatch.setenv("MFMLAB_RIG", "simavr://")
     nb = execute_notebook(path)
+    assert_ran_cleanly(nb, path)
     info = [c for c in nb.cells if c.cell_type == "code" and c.source.endswith("rig.info()")]
     for cell in info:   # notebook 13 shows INFO: it must be the simulated firmware's build hash
         text = "".join(o.get("data", {}).get("text/plain", "") for o in cell.outputs)
@@ -43,4 +44,4 @@ def test_rig_notebook_runs_on_hardware(path, monkeypatch):
     if not Path(_USER_RIG).exists():
         pytest.skip(f"MFMLAB_RIG={_USER_RIG} does not exist")
     monkeypatch.setenv("MFMLAB_RIG", _USER_RIG)
-    execute_notebook(path)
+    assert_ran_cleanly(execute_notebook(path), path)
