@@ -28,12 +28,11 @@ from mfmlab.validation import finite
 
 __all__ = [
     "GimbalLaw", "Sinusoid", "PiecewiseRate", "Hold", "RollRateFeedback",
-    "program1", "program2", "PRECESSION_RATE", "SERVO_RATE", "GEAR_RATIO",
+    "program1", "program2", "PRECESSION_RATE", "SERVO_RATE",
 ]
 
 PRECESSION_RATE = 2.87  # rad/s, gimbal precession rate of the rig programs (section 9.2.2)
 SERVO_RATE = 6.43  # rad/s, servo angular velocity (section 9.2.2)
-GEAR_RATIO = SERVO_RATE / PRECESSION_RATE  # servo turns per gimbal turn (≈ 2.24, section 9.2.2)
 
 
 class GimbalLaw:

@@ -40,7 +40,9 @@ def test_program2_cycle():
     assert law.phi_dot(2.5) == -2.87 and law.phi(2.8) == pytest.approx(0.0, abs=1e-12)
     for t in (0.1, 0.9, 2.6, 3.3):
         assert law.phi(t + 4.8) == pytest.approx(law.phi(t), abs=1e-12)
-    assert control.GEAR_RATIO == pytest.approx(6.43 / 2.87)
+    assert control.SERVO_RATE / control.PRECESSION_RATE == pytest.approx(6.43 / 2.87)  # section 9.2.2
+    from mfmlab.rig import programs  # the rig's programs use the same two rates
+    assert (programs.SERVO_RATE, programs.PRECESSION_RATE) == (control.SERVO_RATE, control.PRECESSION_RATE)
 
 
 def test_feedback_command_limits_and_sign():

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mfmlab.control import PRECESSION_RATE, SERVO_RATE  # rad/s, servo slew and gimbal precession (thesis 9.2.2)
+
 __all__ = [
     "SERVO_RATE", "PRECESSION_RATE", "GEAR_RATIO", "SERVO_LIMIT", "FRAME_PERIOD",
     "P1_HOLD", "P1_SWEEP", "P2_WAIT", "P2_SWEEP", "P2_PERIOD",
@@ -24,8 +26,6 @@ __all__ = [
     "gyroscopic_roll_moment",
 ]
 
-SERVO_RATE = 6.43        # rad/s, servo slew in programs 1 and 2 (thesis 9.2.2)
-PRECESSION_RATE = 2.87   # rad/s, gimbal precession rate through the linkage (thesis 9.2.2)
 GEAR_RATIO = PRECESSION_RATE / SERVO_RATE  # gimbal angle per servo angle (-)
 SERVO_LIMIT = 2.7        # rad, servo angle at 1000 / 2000 us
 FRAME_PERIOD = 0.020     # s, 50 Hz servo frame
