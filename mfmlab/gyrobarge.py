@@ -29,12 +29,12 @@ from mfmlab.frames import from_euler_zyx
 from mfmlab.gyro import dynamics as dyn
 from mfmlab.gyro import integrator as integ
 from mfmlab.gyro.run import Run, SimulationDiverged, build_df, diverged_message, isclose_multiple
+from mfmlab.hydro.scaling import LAMBDA, RHO_FULL, RHO_MODEL  # eq 83; densities: docs/conventions.md
 from mfmlab.seakeeping import IrregularWaves, RegularWaves, Seakeeping
 from mfmlab.validation import finite, finite_array
 
 __all__ = ["GyroBarge", "Run", "SimulationDiverged", "THESIS"]
 
-LAMBDA = 27.0  # -, eq 83
 #: thesis parameters (eqs 106–108, section 10.1), SI
 THESIS = {
     "gimbal_inertia": 100.32e-6,  # kg·m², J2^(4) = 100.32 kg·mm² (eq 106)
@@ -158,8 +158,8 @@ class GyroBarge:
                                                quadratic_damping=finite("quadratic_damping", quadratic_damping, nonneg=True), **kw)
         base = cls.from_thesis()
         full = scale == "full"
-        inertia_f = LAMBDA**5 * 1025.0 / 1000.0 if full else 1.0
-        mass_f = LAMBDA**3 * 1025.0 / 1000.0 if full else 1.0
+        inertia_f = LAMBDA**5 * RHO_FULL / RHO_MODEL if full else 1.0
+        mass_f = LAMBDA**3 * RHO_FULL / RHO_MODEL if full else 1.0
         time_f = math.sqrt(LAMBDA) if full else 1.0
         if law is None:
             law = control.Sinusoid(amplitude=THESIS["amplitude"], period=THESIS["period"] * time_f)
