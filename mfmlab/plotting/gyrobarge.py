@@ -26,17 +26,22 @@ def _fig_ax(ax, figsize=(7.0, 3.6)):
     return fig, fig.add_subplot()
 
 
+def _finish(fig: Figure, ax, *, ylabel: str, title: str) -> Figure:
+    """Label a time-series axis (t [s] against ``ylabel``), grid, legend; return the figure."""
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    return fig
+
+
 def plot_rates(df: pd.DataFrame, *, ax=None, title: str | None = None) -> Figure:
     """ω1, ω2, ω3 (rad/s, barge axes) against t (s): thesis Fig. 24."""
     fig, ax = _fig_ax(ax)
     for col, lab in (("omega1", "ω1 (roll)"), ("omega2", "ω2 (pitch)"), ("omega3", "ω3 (yaw)")):
         ax.plot(df.index, df[col], label=lab)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("angular velocity [rad/s]")
-    ax.set_title(title or "Barge angular velocity (cf. thesis Fig. 24)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    return fig
+    return _finish(fig, ax, ylabel="angular velocity [rad/s]", title=title or "Barge angular velocity (cf. thesis Fig. 24)")
 
 
 def plot_angles(df: pd.DataFrame, *, ax=None, title: str | None = None) -> Figure:
@@ -44,12 +49,7 @@ def plot_angles(df: pd.DataFrame, *, ax=None, title: str | None = None) -> Figur
     fig, ax = _fig_ax(ax)
     for col in ("roll", "pitch", "yaw"):
         ax.plot(df.index, np.degrees(df[col]), label=f"{col}")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("angle [deg]")
-    ax.set_title(title or "Barge attitude, ZYX angles (cf. thesis Fig. 25)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    return fig
+    return _finish(fig, ax, ylabel="angle [deg]", title=title or "Barge attitude, ZYX angles (cf. thesis Fig. 25)")
 
 
 def plot_roll_comparison(runs: dict[str, pd.DataFrame], *, ax=None, title: str | None = None) -> Figure:
@@ -57,12 +57,7 @@ def plot_roll_comparison(runs: dict[str, pd.DataFrame], *, ax=None, title: str |
     fig, ax = _fig_ax(ax)
     for name, df in runs.items():
         ax.plot(df.index, np.degrees(df["roll"]), label=name)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("roll [deg]")
-    ax.set_title(title or "Roll")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    return fig
+    return _finish(fig, ax, ylabel="roll [deg]", title=title or "Roll")
 
 
 def plot_study(table: pd.DataFrame, *, x: str, y: str, hue: str | None = None, ax=None,
