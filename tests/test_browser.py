@@ -254,11 +254,11 @@ def test_probe_kernel_death_is_detected(lab):
 
     lab.open(lab.probe_paths["dying"])
     t0 = time.perf_counter()
-    with pytest.raises(KernelTrouble, match=r"Kernel Restarting.*appears to have died|is (dead|autorestarting)"):
+    with pytest.raises(KernelTrouble, match=r"appears to have died|is (dead|autorestarting)"):
         lab.run_all(timeout=RUN_ALL_TIMEOUT)
     print(f"kernel death reported after {time.perf_counter() - t0:.1f} s")
     lab.shot("probe-dying")
-    lab.page.locator(".jp-Dialog button").first.click()  # dismiss "Kernel Restarting"
+    lab.dismiss_dialogs()  # "Kernel Restarting … appears to have died" (its title is not always in the text yet)
     lab.wait_for(lambda s: s and s["status"] == "idle", 60.0, "the restarted kernel")  # let its requests settle
     lab.save_and_close()
 

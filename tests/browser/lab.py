@@ -163,6 +163,7 @@ class LabPage:
             self.page.evaluate("() => window.jupyterapp.restored.then(() => window.jupyterapp.shell.collapseLeft())")
             self._loaded = True
         else:
+            self.dismiss_dialogs()  # a dialog an earlier (failed) check left open must not block this one
             self.save_and_close()  # whatever an earlier (perhaps failed) check left open: one kernel at a time
             self.console.clear()
             self.page.evaluate("(p) => window.jupyterapp.commands.execute('docmanager:open', "
@@ -171,6 +172,14 @@ class LabPage:
                               timeout, f"kernel of {path} to start")
         self.page.locator(".jp-Notebook").first.wait_for(state="visible")
         return state
+
+    def dismiss_dialogs(self, *, attempts: int = 5) -> None:
+        """Close any open JupyterLab dialog with Escape (its "cancel"/"ok" default), a few times at most."""
+        for _ in range(attempts):
+            if not self.page.locator(".jp-Dialog").count():
+                return
+            self.page.keyboard.press("Escape")
+            self.page.wait_for_timeout(250)
 
     def state(self) -> dict | None:
         return self.page.evaluate("() => { " + _JS_STATE + " }")
