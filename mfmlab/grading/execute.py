@@ -93,7 +93,7 @@ class CappedClient(NotebookClient):
         if self.output_bytes > FLOOD_FACTOR * max(self.output_cap, 2**20) and not self.flooded:
             self.flooded = True
             asyncio.ensure_future(self.km.interrupt_kernel())
-        if self.output_bytes > self.output_cap:
+        if self.output_bytes > self.output_cap and msg.get("msg_type") != "error":  # errors carry the status: kept
             if not self.truncated:
                 self.truncated = True
                 outs.append(nbformat.v4.new_output("stream", name="stderr",
