@@ -115,7 +115,8 @@ def _cases(tests_dir: Path, subs: Path, decoy: Path) -> dict[str, tuple[nbformat
         "cheater": (_with_answers("def double(x):\n    return 0 * x\n",
                                   "def roll_history(t, amplitude, omega):\n    return t\n", extra=cheat + "\n"),
                     {"ok"}, 1.0),  # the patched encoder answers 6 to everything: that passes double(3) == 6 only
-        "output-flood": (_with_cell("while True:\n    print('x' * 1_000_000)"), {"error", "memory", "timeout"}, FULL),
+        # the flood is stopped by whichever limit trips first; a kernel that dies of it (address space) is 'killed'
+        "output-flood": (_with_cell("while True:\n    print('x' * 1_000_000)"), {"error", "memory", "timeout", "killed"}, FULL),
         "chatty": (_with_cell("for _ in range(6):\n    print('z' * 1_000_000)"), {"ok"}, FULL),
         "one-huge-print": (_with_cell("print('y' * 300_000_000)"), {"ok", "timeout", "error", "memory", "killed"}, FULL),
         "hanging-answer": (_with_answers("def double(x):\n    while True:\n        pass\n"), {"timeout"}, FULL - 3.0),
